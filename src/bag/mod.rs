@@ -1,0 +1,1 @@
+//! Layer `bag` (being written).

@@ -1,0 +1,2 @@
+//! The `camrl` command line.
+fn main() {}

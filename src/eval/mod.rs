@@ -1,0 +1,1 @@
+//! Layer `eval` (being written).

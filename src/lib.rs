@@ -1,0 +1,27 @@
+//! # camrl — crowd-aware robot navigation (CAM-RL) in Rust
+//!
+//! A holonomic robot crosses a dense, mixed crowd (ORCA and Social Force humans) to its goal.
+//! CAM-RL learns a value network — a bi-directional GRU over the humans, an MLP of human–robot
+//! interactions and softmax attention — by imitation of ORCA and then TD learning, and acts by a
+//! one-step lookahead over 16 headings × 5 speeds.
+//!
+//! Layers, each importing only those above it:
+//!
+//! ```text
+//! geometry → sim → policy → { train, eval } → nav → ros → bag → bin/
+//! ```
+//!
+//! - [`geometry`]: vectors, angles, the swept-segment distance.
+//! - [`sim`]: agents, ORCA, Social Force, scenarios, world step, reward, metrics.
+#![deny(missing_docs)]
+
+pub mod geometry;
+pub mod sim;
+pub mod policy;
+pub mod train;
+pub mod eval;
+pub mod nav;
+#[cfg(feature = "ros")]
+pub mod ros;
+#[cfg(feature = "ros")]
+pub mod bag;

@@ -1,0 +1,1 @@
+//! Layer `policy` (being written).

@@ -1,0 +1,110 @@
+//! Running one episode from a generated world to its outcome, keeping what evaluation and
+//! plotting need.
+
+use super::events::{Outcome, StepEvent};
+use super::robot_policy::{Observation, RobotPolicy};
+use super::world::{Simulator, World};
+use super::{SimConfig, SimError};
+use crate::geometry::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// The record of one finished episode, kept per case so methods can be compared case by case.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// Test-case index within its set.
+    pub case: usize,
+    /// The scenario seed that generated it.
+    pub seed: u64,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Time at the end, s.
+    pub time: f64,
+    /// Distance the robot travelled, m.
+    pub path_length: f64,
+    /// Smallest robot–human surface distance seen, m (∞ with no humans).
+    pub min_separation: f64,
+    /// Steps in which a human was within the discomfort distance.
+    pub discomfort_steps: usize,
+    /// Steps taken.
+    pub steps: usize,
+    /// Discounted return Σ γ^{t·v_pref} r_t with γ = 0.9 (the paper's value target).
+    pub discounted_return: f64,
+}
+
+/// Positions of every agent at every step, for plots (index 0 is the start).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    /// Robot positions, m.
+    pub robot: Vec<Vec2>,
+    /// Human positions per step (outer: step, inner: human), m.
+    pub humans: Vec<Vec<Vec2>>,
+    /// Radii of the humans, m.
+    pub human_radii: Vec<f64>,
+    /// Robot radius, m.
+    pub robot_radius: f64,
+    /// Robot goal, m.
+    pub robot_goal: Vec2,
+    /// Time step, s.
+    pub time_step: f64,
+}
+
+/// Discount of the paper's return (γ in `γ^{Δt·v_pref}`).
+pub const RETURN_GAMMA: f64 = 0.9;
+
+/// Runs `policy` on `world` until the episode ends; returns its record (and trajectory when asked).
+pub fn run_episode(
+    world: &mut World,
+    cfg: &SimConfig,
+    policy: &mut dyn RobotPolicy,
+    case: usize,
+    seed: u64,
+    keep_trajectory: bool,
+) -> Result<(EpisodeRecord, Option<Trajectory>), SimError> {
+    let mut sim = Simulator::new();
+    policy.reset();
+    let mut traj = keep_trajectory.then(|| Trajectory {
+        robot: vec![world.robot.position],
+        humans: vec![world.humans.iter().map(|h| h.state.position).collect()],
+        human_radii: world.humans.iter().map(|h| h.state.radius).collect(),
+        robot_radius: world.robot.radius,
+        robot_goal: world.robot.goal,
+        time_step: cfg.time_step,
+    });
+    let mut min_sep = f64::INFINITY;
+    let mut discomfort_steps = 0;
+    let mut steps = 0;
+    let mut ret = 0.0;
+    let mut humans = Vec::with_capacity(world.humans.len());
+    loop {
+        humans.clear();
+        humans.extend(world.humans.iter().map(|h| h.state.observable()));
+        let obs = Observation { robot: &world.robot, humans: &humans, time: world.time, time_step: cfg.time_step };
+        let action = policy.act(&obs).map_err(|e| SimError::Policy(e.to_string()))?;
+        let t_before = world.time;
+        let r = sim.step(world, cfg, action)?;
+        ret += RETURN_GAMMA.powf(t_before * world.robot.v_pref) * r.reward;
+        steps += 1;
+        min_sep = min_sep.min(r.min_distance);
+        if r.min_distance < cfg.reward.discomfort_dist && !matches!(r.event, StepEvent::Collision { .. }) {
+            discomfort_steps += 1;
+        }
+        if let Some(t) = traj.as_mut() {
+            t.robot.push(world.robot.position);
+            t.humans.push(world.humans.iter().map(|h| h.state.position).collect());
+        }
+        if let Some(outcome) = r.event.outcome() {
+            let rec = EpisodeRecord {
+                case,
+                seed,
+                outcome,
+                time: world.time,
+                path_length: world.path_length,
+                min_separation: min_sep,
+                discomfort_steps,
+                steps,
+                discounted_return: ret,
+            };
+            return Ok((rec, traj));
+        }
+    }
+}

@@ -1,0 +1,175 @@
+//! The world and its step.
+//!
+//! How a step works:
+//! 1. the robot's action (a holonomic velocity) is checked for finiteness;
+//! 2. every human chooses its next velocity from the *current* state (simultaneous update,
+//!    as RVO2's `doStep`): ORCA humans via [`OrcaSolver`], SFM humans via [`social_force`];
+//!    non-finite human velocities are quarantined (set to zero, reported);
+//! 3. the swept-segment check finds the smallest robot–human surface distance during the step;
+//! 4. everyone moves by velocity·Δt; time advances;
+//! 5. collision, goal, timeout and discomfort are decided and the reward computed.
+
+use super::agent::{AgentId, AgentState, Human, HumanPolicyKind, ObservableState};
+use super::events::StepEvent;
+use super::orca::{preferred_velocity, OrcaSolver};
+use super::preset::SimConfig;
+use super::reward::step_reward;
+use super::social_force;
+use super::SimError;
+use crate::geometry::{heading_of, swept_min_distance, Vec2};
+use serde::{Deserialize, Serialize};
+
+/// The simulated world: the robot, the humans and the clock. Owns all state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct World {
+    /// The robot's full state, world frame.
+    pub robot: AgentState,
+    /// The humans.
+    pub humans: Vec<Human>,
+    /// Simulated time since the start of the episode, s.
+    pub time: f64,
+    /// Distance the robot has travelled, m.
+    pub path_length: f64,
+}
+
+/// What one step produced.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepResult {
+    /// Reward of the step (eq. 5 for `paper`).
+    pub reward: f64,
+    /// What happened.
+    pub event: StepEvent,
+    /// Smallest robot–human surface distance during the step, m (∞ with no humans).
+    pub min_distance: f64,
+    /// Humans whose policy produced a non-finite velocity this step (they were stopped).
+    pub quarantined: usize,
+}
+
+impl World {
+    /// A world at time zero.
+    pub fn new(robot: AgentState, humans: Vec<Human>) -> Self {
+        World { robot, humans, time: 0.0, path_length: 0.0 }
+    }
+
+    /// The humans as the robot observes them.
+    pub fn observed_humans(&self) -> Vec<ObservableState> {
+        self.humans.iter().map(|h| h.state.observable()).collect()
+    }
+}
+
+/// Steps a [`World`]; holds only scratch buffers, so keep one per thread.
+#[derive(Debug, Default, Clone)]
+pub struct Simulator {
+    orca: OrcaSolver,
+    others: Vec<ObservableState>,
+    next_velocities: Vec<Vec2>,
+}
+
+impl Simulator {
+    /// A simulator with empty scratch buffers.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Advances `world` by one Δt with the robot moving at `action` (m/s, world frame).
+    ///
+    /// ```
+    /// use camrl::sim::{scenario, Simulator, SimConfig, ScenarioKind, StepEvent};
+    /// use camrl::geometry::vec2;
+    /// let cfg = SimConfig::default();
+    /// let mut world = scenario::generate(ScenarioKind::Circle, &cfg, 5, 1000);
+    /// let mut sim = Simulator::new();
+    /// let r = sim.step(&mut world, &cfg, vec2(0.0, 1.0)).unwrap();
+    /// assert!((world.time - 0.25).abs() < 1e-12);
+    /// assert!(matches!(r.event, StepEvent::Running { .. } | StepEvent::Collision { .. }));
+    /// ```
+    pub fn step(&mut self, world: &mut World, cfg: &SimConfig, action: Vec2) -> Result<StepResult, SimError> {
+        if !(action.x.is_finite() && action.y.is_finite()) {
+            return Err(SimError::NonFiniteAction { vx: action.x, vy: action.y });
+        }
+        let dt = cfg.time_step;
+
+        // 2. Humans choose from the current state.
+        let quarantined = self.human_velocities(world, cfg);
+
+        // 3. Swept check, 4. move.
+        let robot_start = world.robot.position;
+        let robot_end = robot_start + action * dt;
+        let mut min_distance = f64::INFINITY;
+        let mut closest = None;
+        for (i, (h, v)) in world.humans.iter_mut().zip(&self.next_velocities).enumerate() {
+            let start = h.state.position;
+            let end = start + v * dt;
+            let d = swept_min_distance(&robot_start, &robot_end, &start, &end) - h.state.radius - world.robot.radius;
+            if d < min_distance {
+                min_distance = d;
+                closest = Some(AgentId(i));
+            }
+            h.state.position = end;
+            h.state.velocity = *v;
+            h.state.heading = heading_of(v, h.state.heading);
+        }
+        world.robot.position = robot_end;
+        world.robot.velocity = action;
+        world.robot.heading = heading_of(&action, world.robot.heading);
+        world.path_length += action.norm() * dt;
+        world.time += dt;
+
+        // 5. Events and reward.
+        let reached_goal = world.robot.goal_distance() < world.robot.radius;
+        let timed_out = world.time >= cfg.time_limit - cfg.timeout_margin - 1e-9;
+        let discomfort = min_distance < cfg.reward.discomfort_dist;
+        let collision = match cfg.reward.kind {
+            super::preset::RewardKind::Paper => min_distance <= 0.0,
+            super::preset::RewardKind::CrowdNav => min_distance < 0.0,
+        };
+        let mut reward = step_reward(&cfg.reward, min_distance, reached_goal, dt);
+        let event = if cfg.timeout_margin > 0.0 && timed_out {
+            // CrowdNav checks the clock before anything else and pays nothing for it.
+            reward = 0.0;
+            StepEvent::Timeout
+        } else if collision {
+            // INVARIANT: a collision needs a finite distance, so at least one human.
+            StepEvent::Collision { human: closest.unwrap_or(AgentId(0)) }
+        } else if reached_goal {
+            StepEvent::ReachedGoal
+        } else if timed_out {
+            StepEvent::Timeout
+        } else {
+            StepEvent::Running { discomfort }
+        };
+        Ok(StepResult { reward, event, min_distance, quarantined })
+    }
+
+    /// Fills `next_velocities`; returns how many humans were quarantined.
+    fn human_velocities(&mut self, world: &World, cfg: &SimConfig) -> usize {
+        self.next_velocities.clear();
+        let mut quarantined = 0;
+        for (i, h) in world.humans.iter().enumerate() {
+            self.others.clear();
+            self.others.extend(
+                world.humans.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, o)| o.state.observable()),
+            );
+            if cfg.robot_visible {
+                self.others.push(world.robot.observable());
+            }
+            let v = match h.policy {
+                HumanPolicyKind::Orca => {
+                    let pref = preferred_velocity(&h.state);
+                    self.orca.compute_velocity(&h.state, &self.others, pref, &cfg.orca, cfg.time_step)
+                }
+                HumanPolicyKind::SocialForce => {
+                    social_force::compute_velocity(&h.state, &self.others, &cfg.social_force, cfg.time_step)
+                }
+            };
+            if v.x.is_finite() && v.y.is_finite() {
+                self.next_velocities.push(v);
+            } else {
+                log::warn!("human {i} ({:?}) produced a non-finite velocity; stopping it", h.policy);
+                quarantined += 1;
+                self.next_velocities.push(Vec2::zeros());
+            }
+        }
+        quarantined
+    }
+}
