@@ -1,1 +1,3 @@
-//! Layer `policy` (being written).
+//! Layer `policy`: joint state, action space, one-step lookahead, value networks, model files.
+
+pub mod nets;

@@ -43,6 +43,11 @@ pub trait RobotPolicy: Send {
     fn reset(&mut self) {}
     /// The velocity command (m/s, world frame) for this observation.
     fn act(&mut self, obs: &Observation<'_>) -> Result<Vec2, PolicyError>;
+    /// Attention weight per human (in the order of the last observation's humans), when the
+    /// policy has one; shown as markers by the node.
+    fn attention(&self) -> Option<&[f32]> {
+        None
+    }
 }
 
 /// ORCA driving the robot: the baseline in the paper's tables and the imitation demonstrator.
