@@ -7,6 +7,11 @@
 //!   decreasing distance (closest last); padded slots are zeros;
 //! - `mask`: `[B, N]`, 1.0 for a real human, 0.0 for padding. `N` may be 0.
 
+pub mod cadrl;
+pub mod cam_rl;
+pub mod lstm_rl;
+pub mod sarl;
+
 use tch::Tensor;
 
 /// Length of the robot state δr.

@@ -1,0 +1,1 @@
+//! Baseline value network `cadrl` (being written).

@@ -1,0 +1,1 @@
+//! Baseline value network `lstm_rl` (being written).
