@@ -13,6 +13,11 @@
 //!
 //! - [`geometry`]: vectors, angles, the swept-segment distance.
 //! - [`sim`]: agents, ORCA, Social Force, scenarios, world step, reward, metrics.
+//! - [`policy`]: joint state, actions, one-step lookahead, value networks, model files.
+//! - [`train`]: imitation learning and TD learning with checkpoints.
+//! - [`eval`]: test sets, reports, statistics, plots.
+//! - [`nav`]: the pure navigation core the ROS node drives.
+//! - `ros` / `bag` (feature `ros`): message mirrors, parameters, the nodes, rosbag2 MCAP.
 #![deny(missing_docs)]
 
 pub mod geometry;

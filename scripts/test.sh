@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# The whole test suite, as CI runs it: set-up, then formatting, lints and every test inside a
+# fresh network namespace with only loopback up, so no packet can leave this machine
+# (DESIGN §8). Works from a fresh clone with nothing prepared.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+
+./scripts/setup.sh
+# Fetch crates while the network is still there; everything after runs offline.
+cargo fetch --locked 2>/dev/null || cargo fetch
+
+inner=$(cat <<'EOS'
+set -euo pipefail
+ip link set lo up
+ip link set lo multicast on
+ip route add 224.0.0.0/4 dev lo 2>/dev/null || true
+if [ "$(ip -o link show | grep -vc ': lo:')" != "0" ]; then
+  echo "test.sh: refusing to run: an interface other than lo is visible" >&2
+  exit 1
+fi
+export CARGO_NET_OFFLINE=true
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export CYCLONEDDS_URI="file://$PWD/params/cyclone-loopback.xml"
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+echo "== cargo clippy"
+cargo clippy --all-targets -- -D warnings
+echo "== cargo test"
+cargo test "$@"
+EOS
+)
+if [ "$(id -u)" = "0" ]; then
+  exec unshare -n bash -c "$inner" bash "$@"
+else
+  exec unshare -rn bash -c "$inner" bash "$@"
+fi

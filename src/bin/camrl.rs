@@ -1,2 +1,0 @@
-//! The `camrl` command line.
-fn main() {}

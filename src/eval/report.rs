@@ -1,0 +1,97 @@
+//! The evaluation report: metrics plus every episode's record, as a table and as JSON.
+//!
+//! The JSON keys (`success_rate`, `collision_rate`, `timeout_rate`, `mean_time`,
+//! `mean_path_length`, `discomfort_frequency`, `min_separation`, `scenario`, `preset`, `policy`,
+//! `seeds`, `episodes`) are a contract: other tools read them.
+
+use super::runner::EvalSpec;
+use super::EvalError;
+use crate::sim::{EpisodeRecord, Metrics, Phase, Preset, ScenarioKind};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The result of evaluating one policy on one case set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalReport {
+    /// The policy's name.
+    pub policy: String,
+    /// The scenario.
+    pub scenario: ScenarioKind,
+    /// The preset.
+    pub preset: Preset,
+    /// Number of humans.
+    pub n_humans: usize,
+    /// The case set.
+    pub phase: Phase,
+    /// Seeds of the cases, in case order.
+    pub seeds: Vec<u64>,
+    /// Aggregate metrics (flattened into the top level of the JSON).
+    #[serde(flatten)]
+    pub metrics: Metrics,
+    /// Every episode, in case order.
+    pub episodes: Vec<EpisodeRecord>,
+}
+
+impl EvalReport {
+    /// Builds the report of `records` (already in case order).
+    pub fn new(spec: &EvalSpec, policy: &str, records: Vec<EpisodeRecord>) -> Self {
+        EvalReport {
+            policy: policy.to_string(),
+            scenario: spec.scenario,
+            preset: spec.sim.preset,
+            n_humans: spec.n_humans,
+            phase: spec.phase,
+            seeds: records.iter().map(|r| r.seed).collect(),
+            metrics: Metrics::from_records(&records),
+            episodes: records,
+        }
+    }
+
+    /// Writes the report as pretty JSON.
+    pub fn write_json(&self, path: &Path) -> Result<(), EvalError> {
+        let text = serde_json::to_string_pretty(self).map_err(|e| EvalError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| EvalError::Io { path: dir.display().to_string(), reason: e.to_string() })?;
+        }
+        std::fs::write(path, text).map_err(|e| EvalError::Io { path: path.display().to_string(), reason: e.to_string() })
+    }
+
+    /// Reads a report written by [`EvalReport::write_json`].
+    pub fn read_json(path: &Path) -> Result<Self, EvalError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| EvalError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        serde_json::from_str(&text).map_err(|e| EvalError::Io { path: path.display().to_string(), reason: e.to_string() })
+    }
+}
+
+/// Renders reports as a Markdown table, one row per report (the paper's Tables 3–4 columns plus
+/// discomfort and separation).
+pub fn metrics_table(reports: &[&EvalReport]) -> String {
+    let mut s = String::from(
+        "| policy | scenario | humans | cases | SR | CR | TO | μT (s) | μD (m) | disc. freq | min sep (m) |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let opt = |v: Option<f64>| v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "–".into());
+    for r in reports {
+        let m = &r.metrics;
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {} | {} | {:.3} | {} |\n",
+            r.policy,
+            r.scenario,
+            r.n_humans,
+            m.episodes,
+            m.success_rate,
+            m.collision_rate,
+            m.timeout_rate,
+            opt(m.mean_time),
+            opt(m.mean_path_length),
+            m.discomfort_frequency,
+            opt(m.min_separation),
+        ));
+    }
+    s
+}
