@@ -1,1 +1,3 @@
-//! Layer `ros` (being written).
+//! Layer `ros` (being written): ROS 2 plumbing for the camrl nodes.
+
+pub mod msgs;
