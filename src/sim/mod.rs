@@ -9,6 +9,7 @@
 //! 5. [`Metrics::from_records`] aggregates a test set.
 
 mod agent;
+mod crowdnav_rng;
 mod episode;
 mod events;
 mod metrics;
