@@ -9,10 +9,18 @@
 
 pub mod cadrl;
 pub mod cam_rl;
+pub mod gru;
 pub mod lstm_rl;
+pub mod mlp;
 pub mod sarl;
 
-use tch::Tensor;
+use serde::{Deserialize, Serialize};
+use tch::{nn, Tensor};
+
+pub use cadrl::{Cadrl, CadrlConfig};
+pub use cam_rl::{CamRl, CamRlConfig};
+pub use lstm_rl::{LstmRl, LstmRlConfig};
+pub use sarl::{Sarl, SarlConfig};
 
 /// Length of the robot state δr.
 pub const ROBOT_DIM: i64 = 5;
@@ -54,5 +62,252 @@ pub trait ValueNet: Send {
     /// one over the real humans of each state (for markers and plots).
     fn forward_with_attention(&self, batch: &StateBatch) -> (Tensor, Option<Tensor>) {
         (self.forward(batch), None)
+    }
+}
+
+/// Largest layer size a configuration may ask for (guards against absurd sizes in a model
+/// file's metadata, which would otherwise make libtorch allocate gigabytes or abort).
+pub const MAX_LAYER_DIM: i64 = 4096;
+
+/// The architecture and dimensions of a value network: what [`build`] needs, and what a model
+/// file records. Serialised with the architecture as a tag beside the dimensions, e.g.
+/// `{"architecture": "sarl", "mlp1_dims": [150, 100], ...}`; missing dimensions of the
+/// baselines take their defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "architecture", rename_all = "snake_case")]
+pub enum NetConfig {
+    /// The paper's network.
+    CamRl(CamRlConfig),
+    /// Social attention baseline.
+    Sarl(SarlConfig),
+    /// LSTM baseline.
+    LstmRl(LstmRlConfig),
+    /// Pairwise-MLP baseline.
+    Cadrl(CadrlConfig),
+}
+
+impl Default for NetConfig {
+    /// CAM-RL with its default dimensions.
+    fn default() -> Self {
+        NetConfig::default_for(NetKind::CamRl)
+    }
+}
+
+/// An invalid [`NetConfig`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum NetConfigError {
+    /// A layer size is outside `1..=MAX_LAYER_DIM`.
+    #[error("{architecture:?}: `{field}` = {value} is out of range [1, {max}]")]
+    DimOutOfRange {
+        /// Architecture of the configuration.
+        architecture: NetKind,
+        /// Field (with index for lists, e.g. `mlp1_dims[1]`).
+        field: String,
+        /// Offending value.
+        value: i64,
+        /// Upper bound ([`MAX_LAYER_DIM`]).
+        max: i64,
+    },
+    /// A list of layer sizes that must produce features is empty.
+    #[error("{architecture:?}: `{field}` must list at least one layer size")]
+    EmptyLayers {
+        /// Architecture of the configuration.
+        architecture: NetKind,
+        /// Field name.
+        field: &'static str,
+    },
+}
+
+impl NetConfig {
+    /// The configuration's architecture.
+    pub fn kind(&self) -> NetKind {
+        match self {
+            NetConfig::CamRl(_) => NetKind::CamRl,
+            NetConfig::Sarl(_) => NetKind::Sarl,
+            NetConfig::LstmRl(_) => NetKind::LstmRl,
+            NetConfig::Cadrl(_) => NetKind::Cadrl,
+        }
+    }
+
+    /// The default dimensions (DESIGN §4) of an architecture.
+    pub fn default_for(kind: NetKind) -> NetConfig {
+        match kind {
+            NetKind::CamRl => NetConfig::CamRl(CamRlConfig::default()),
+            NetKind::Sarl => NetConfig::Sarl(SarlConfig::default()),
+            NetKind::LstmRl => NetConfig::LstmRl(LstmRlConfig::default()),
+            NetKind::Cadrl => NetConfig::Cadrl(CadrlConfig::default()),
+        }
+    }
+
+    /// Checks every layer size. For CAM-RL, whose config lives in [`cam_rl`], every integer of
+    /// its serialised form (including list entries) counts as a layer size.
+    pub fn validate(&self) -> Result<(), NetConfigError> {
+        let arch = self.kind();
+        let check = |field: String, value: i64| {
+            if (1..=MAX_LAYER_DIM).contains(&value) {
+                Ok(())
+            } else {
+                Err(NetConfigError::DimOutOfRange {
+                    architecture: arch,
+                    field,
+                    value,
+                    max: MAX_LAYER_DIM,
+                })
+            }
+        };
+        let check_list = |field: &'static str, dims: &[i64], non_empty: bool| {
+            if non_empty && dims.is_empty() {
+                return Err(NetConfigError::EmptyLayers {
+                    architecture: arch,
+                    field,
+                });
+            }
+            dims.iter()
+                .enumerate()
+                .try_for_each(|(i, &d)| check(format!("{field}[{i}]"), d))
+        };
+        match self {
+            NetConfig::CamRl(c) => {
+                let json = serde_json::to_value(c).unwrap_or(serde_json::Value::Null);
+                check_json_ints(&json, "", &check)
+            }
+            NetConfig::Sarl(c) => {
+                check_list("mlp1_dims", &c.mlp1_dims, true)?;
+                check_list("mlp2_dims", &c.mlp2_dims, true)?;
+                check_list("attention_hidden", &c.attention_hidden, false)?;
+                check_list("value_hidden", &c.value_hidden, false)
+            }
+            NetConfig::LstmRl(c) => {
+                check("hidden".to_string(), c.hidden)?;
+                check_list("value_hidden", &c.value_hidden, false)
+            }
+            NetConfig::Cadrl(c) => check_list("value_hidden", &c.value_hidden, false),
+        }
+    }
+}
+
+/// Applies `check` to every integer inside `value` (the fields of a serialised config).
+fn check_json_ints(
+    value: &serde_json::Value,
+    field: &str,
+    check: &dyn Fn(String, i64) -> Result<(), NetConfigError>,
+) -> Result<(), NetConfigError> {
+    use serde_json::Value;
+    match value {
+        Value::Number(n) if n.is_i64() || n.is_u64() => {
+            check(field.to_string(), n.as_i64().unwrap_or(i64::MAX))
+        }
+        Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, v)| check_json_ints(v, &format!("{field}[{i}]"), check)),
+        Value::Object(map) => map.iter().try_for_each(|(k, v)| {
+            let name = if field.is_empty() {
+                k.clone()
+            } else {
+                format!("{field}.{k}")
+            };
+            check_json_ints(v, &name, check)
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Builds the network of `cfg` with its variables under `p`.
+///
+/// `cfg` should have passed [`NetConfig::validate`]: libtorch panics on a non-positive size.
+/// [`crate::policy::ValueModel::new`] validates for you.
+pub fn build(p: &nn::Path, cfg: &NetConfig) -> Box<dyn ValueNet> {
+    match cfg {
+        NetConfig::CamRl(c) => Box::new(CamRl::new(p, c)),
+        NetConfig::Sarl(c) => Box::new(Sarl::new(p, c)),
+        NetConfig::LstmRl(c) => Box::new(LstmRl::new(p, c)),
+        NetConfig::Cadrl(c) => Box::new(Cadrl::new(p, c)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tch::{nn::VarStore, Device};
+
+    const ALL: [NetKind; 4] = [
+        NetKind::CamRl,
+        NetKind::Sarl,
+        NetKind::LstmRl,
+        NetKind::Cadrl,
+    ];
+
+    #[test]
+    fn net_config_round_trips_through_json_and_yaml_with_its_tag() {
+        for kind in ALL {
+            let cfg = NetConfig::default_for(kind);
+            assert_eq!(cfg.kind(), kind);
+            let json = serde_json::to_value(&cfg).unwrap();
+            assert_eq!(json["architecture"], serde_json::to_value(kind).unwrap());
+            assert_eq!(serde_json::from_value::<NetConfig>(json).unwrap(), cfg);
+            let yaml = serde_yaml_ng::to_string(&cfg).unwrap();
+            assert_eq!(serde_yaml_ng::from_str::<NetConfig>(&yaml).unwrap(), cfg);
+        }
+    }
+
+    #[test]
+    fn baseline_dimensions_default_when_missing_and_unknown_fields_are_rejected() {
+        let cfg: NetConfig =
+            serde_yaml_ng::from_str("architecture: lstm_rl\nhidden: 32\n").unwrap();
+        assert_eq!(
+            cfg,
+            NetConfig::LstmRl(LstmRlConfig {
+                hidden: 32,
+                ..Default::default()
+            })
+        );
+        let bad = serde_yaml_ng::from_str::<NetConfig>("architecture: sarl\nmlp9_dims: [3]\n");
+        assert!(bad.unwrap_err().to_string().contains("mlp9_dims"));
+        assert!(serde_yaml_ng::from_str::<NetConfig>("architecture: resnet\n").is_err());
+    }
+
+    #[test]
+    fn validate_names_the_bad_field() {
+        let cfg = NetConfig::Sarl(SarlConfig {
+            mlp2_dims: vec![100, 0],
+            ..Default::default()
+        });
+        let err = cfg.validate().unwrap_err();
+        assert!(err.to_string().contains("mlp2_dims[1]"), "{err}");
+        let cfg = NetConfig::Sarl(SarlConfig {
+            mlp1_dims: vec![],
+            ..Default::default()
+        });
+        assert!(matches!(
+            cfg.validate(),
+            Err(NetConfigError::EmptyLayers {
+                field: "mlp1_dims",
+                ..
+            })
+        ));
+        let cfg = NetConfig::LstmRl(LstmRlConfig {
+            hidden: 1 << 20,
+            ..Default::default()
+        });
+        assert!(matches!(
+            cfg.validate(),
+            Err(NetConfigError::DimOutOfRange { .. })
+        ));
+        for kind in ALL {
+            NetConfig::default_for(kind).validate().unwrap();
+        }
+    }
+
+    #[test]
+    fn build_makes_each_architecture() {
+        let b = mlp::testutil::batch(3, 4, 1);
+        for kind in ALL {
+            let vs = VarStore::new(Device::Cpu);
+            let net = build(&vs.root(), &NetConfig::default_for(kind));
+            assert_eq!(net.kind(), kind);
+            assert_eq!(net.forward(&b).size(), [3]);
+        }
     }
 }
