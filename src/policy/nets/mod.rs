@@ -109,6 +109,9 @@ pub enum NetConfigError {
         /// Upper bound ([`MAX_LAYER_DIM`]).
         max: i64,
     },
+    /// CAM-RL's own check failed.
+    #[error("CamRl: {0}")]
+    CamRl(#[from] cam_rl::CamRlConfigError),
     /// A list of layer sizes that must produce features is empty.
     #[error("{architecture:?}: `{field}` must list at least one layer size")]
     EmptyLayers {
@@ -140,8 +143,9 @@ impl NetConfig {
         }
     }
 
-    /// Checks every layer size. For CAM-RL, whose config lives in [`cam_rl`], every integer of
-    /// its serialised form (including list entries) counts as a layer size.
+    /// Checks every layer size against `1..=MAX_LAYER_DIM`. For CAM-RL, whose config lives in
+    /// [`cam_rl`], that is [`CamRlConfig::validate`] plus the upper bound on every integer of
+    /// its serialised form (including list entries).
     pub fn validate(&self) -> Result<(), NetConfigError> {
         let arch = self.kind();
         let check = |field: String, value: i64| {
@@ -169,6 +173,8 @@ impl NetConfig {
         };
         match self {
             NetConfig::CamRl(c) => {
+                c.validate()?;
+                // `CamRlConfig::validate` checks the lower bound; the upper one is ours.
                 let json = serde_json::to_value(c).unwrap_or(serde_json::Value::Null);
                 check_json_ints(&json, "", &check)
             }
@@ -295,6 +301,18 @@ mod tests {
             cfg.validate(),
             Err(NetConfigError::DimOutOfRange { .. })
         ));
+        let cam = |hidden| {
+            NetConfig::CamRl(CamRlConfig {
+                hidden,
+                ..Default::default()
+            })
+        };
+        assert!(matches!(cam(0).validate(), Err(NetConfigError::CamRl(_))));
+        let err = cam(1 << 20).validate().unwrap_err();
+        assert!(
+            matches!(&err, NetConfigError::DimOutOfRange { field, .. } if field == "hidden"),
+            "{err}"
+        );
         for kind in ALL {
             NetConfig::default_for(kind).validate().unwrap();
         }
