@@ -8,7 +8,7 @@ mod plot;
 mod report;
 mod runner;
 
-pub use plot::plot_trajectory;
+pub use plot::{plot_curves, plot_trajectory, Panel, Series};
 pub use report::{metrics_table, EvalReport};
 pub use runner::{evaluate, EvalSpec, PolicyFactory};
 

@@ -6,7 +6,9 @@
 mod bench;
 mod common;
 mod eval_cmd;
+mod plot_cmd;
 mod sim_cmd;
+mod train_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -24,6 +26,10 @@ enum Command {
     Eval(eval_cmd::EvalArgs),
     /// Run one episode and optionally plot its trajectories.
     Sim(sim_cmd::SimArgs),
+    /// Train a value network (imitation of ORCA, then TD learning).
+    Train(train_cmd::TrainArgs),
+    /// Draw the learning curves of a training run.
+    Plot(plot_cmd::PlotArgs),
     /// Measure the simulator (and, where built, the policy) throughput.
     Bench(bench::BenchArgs),
 }
@@ -35,6 +41,8 @@ fn main() {
         Command::Eval(a) => eval_cmd::run(a),
         Command::Sim(a) => sim_cmd::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Train(a) => train_cmd::run(a),
+        Command::Plot(a) => plot_cmd::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

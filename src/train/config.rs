@@ -1,0 +1,269 @@
+//! The training configuration: one struct, one `Default` (the paper's values, DESIGN §5), read
+//! from YAML (`params/train_<model>.yaml`) and validated before anything runs.
+
+use crate::policy::nets::{NetConfig, NetKind};
+use crate::sim::{Preset, ScenarioKind, SimConfig};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Which optimiser the learner uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OptimizerKind {
+    /// SGD with momentum (the paper's and CrowdNav's).
+    Sgd,
+    /// Adam (β = 0.9, 0.999).
+    Adam,
+}
+
+/// Imitation-learning phase (DESIGN §5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImitationConfig {
+    /// Demonstration episodes of the ORCA robot (default: `3000`).
+    pub episodes: usize,
+    /// Passes over the demonstrations (default: `50`).
+    pub epochs: usize,
+    /// Learning rate (default: `0.01`).
+    pub learning_rate: f64,
+    /// The demonstrator's ORCA safety space, m (default: `0.15`).
+    pub safety_space: f64,
+}
+
+impl Default for ImitationConfig {
+    fn default() -> Self {
+        ImitationConfig { episodes: 3000, epochs: 50, learning_rate: 0.01, safety_space: 0.15 }
+    }
+}
+
+/// Reinforcement-learning phase (DESIGN §5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RlConfig {
+    /// RL episodes (default: `10000`).
+    pub episodes: usize,
+    /// Learning rate (default: `0.001`).
+    pub learning_rate: f64,
+    /// Mini-batches after each sampled episode (default: `100`).
+    pub batches_per_episode: usize,
+    /// ε at the first RL episode (default: `0.5`).
+    pub epsilon_start: f64,
+    /// ε after the decay (default: `0.1`).
+    pub epsilon_end: f64,
+    /// Episodes over which ε decays linearly (default: `5000`).
+    pub epsilon_decay_episodes: usize,
+    /// Copy the value network into the target network every this many episodes (default: `50`).
+    pub target_update_interval: usize,
+    /// Validate every this many episodes (default: `1000`).
+    pub validation_interval: usize,
+    /// Validation cases (seeds 0..n) (default: `100`).
+    pub validation_cases: usize,
+    /// Sample episode k+1 on one core while the learner optimises on the other, with the
+    /// weights of one episode earlier (default: `true`; `false` = strictly sequential).
+    pub pipeline: bool,
+}
+
+impl Default for RlConfig {
+    fn default() -> Self {
+        RlConfig {
+            episodes: 10_000,
+            learning_rate: 0.001,
+            batches_per_episode: 100,
+            epsilon_start: 0.5,
+            epsilon_end: 0.1,
+            epsilon_decay_episodes: 5000,
+            target_update_interval: 50,
+            validation_interval: 1000,
+            validation_cases: 100,
+            pipeline: true,
+        }
+    }
+}
+
+/// Everything a training run needs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Run name; outputs go to `<output_dir>/<name>/` (default: `cam_rl`).
+    pub name: String,
+    /// Output directory (default: `runs`).
+    pub output_dir: PathBuf,
+    /// Architecture (default: `cam_rl`).
+    pub model: NetKind,
+    /// Network dimensions (default: the architecture's defaults).
+    pub net: Option<NetConfig>,
+    /// Training scenario (default: `circle`).
+    pub scenario: ScenarioKind,
+    /// Humans per episode (default: `10`).
+    pub humans: usize,
+    /// Simulator preset (default: `paper`).
+    pub preset: Preset,
+    /// Seed of everything (default: `0`).
+    pub seed: u64,
+    /// Discount γ of `γ^{Δt·v_pref}` (default: `0.9`).
+    pub gamma: f64,
+    /// Mini-batch size (default: `100`).
+    pub batch_size: usize,
+    /// Replay memory capacity, transitions (default: `100000`).
+    pub memory_capacity: usize,
+    /// Optimiser (default: `sgd`).
+    pub optimizer: OptimizerKind,
+    /// SGD momentum (default: `0.9`).
+    pub momentum: f64,
+    /// Write a checkpoint every this many RL episodes (default: `100`).
+    pub checkpoint_interval: usize,
+    /// Imitation phase.
+    pub imitation: ImitationConfig,
+    /// RL phase.
+    pub rl: RlConfig,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            name: "cam_rl".into(),
+            output_dir: PathBuf::from("runs"),
+            model: NetKind::CamRl,
+            net: None,
+            scenario: ScenarioKind::Circle,
+            humans: 10,
+            preset: Preset::Paper,
+            seed: 0,
+            gamma: 0.9,
+            batch_size: 100,
+            memory_capacity: 100_000,
+            optimizer: OptimizerKind::Sgd,
+            momentum: 0.9,
+            checkpoint_interval: 100,
+            imitation: ImitationConfig::default(),
+            rl: RlConfig::default(),
+        }
+    }
+}
+
+/// Why a configuration was rejected.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The YAML is malformed or has unknown keys.
+    #[error("{path}: {reason}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// What the parser said.
+        reason: String,
+    },
+    /// A value is out of range.
+    #[error("`{name}` = {value} is out of range ({rule})")]
+    OutOfRange {
+        /// Field.
+        name: &'static str,
+        /// Offending value.
+        value: f64,
+        /// The rule it breaks.
+        rule: &'static str,
+    },
+}
+
+impl TrainConfig {
+    /// Reads and validates a YAML file; keys left out take their defaults.
+    pub fn from_yaml_file(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ConfigError::Io { path: path.display().to_string(), source })?;
+        let cfg: TrainConfig = serde_yaml_ng::from_str(&text)
+            .map_err(|e| ConfigError::Parse { path: path.display().to_string(), reason: e.to_string() })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// The network configuration (explicit, or the architecture's default).
+    pub fn net_config(&self) -> NetConfig {
+        self.net.clone().unwrap_or_else(|| NetConfig::default_for(self.model))
+    }
+
+    /// The simulator configuration of the preset.
+    pub fn sim_config(&self) -> SimConfig {
+        SimConfig::preset(self.preset)
+    }
+
+    /// The run directory `<output_dir>/<name>`.
+    pub fn run_dir(&self) -> PathBuf {
+        self.output_dir.join(&self.name)
+    }
+
+    /// Checks every value; cross-field rules included.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let check = |name: &'static str, value: f64, ok: bool, rule: &'static str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(ConfigError::OutOfRange { name, value, rule })
+            }
+        };
+        check("gamma", self.gamma, self.gamma > 0.0 && self.gamma <= 1.0, "(0, 1]")?;
+        check("batch_size", self.batch_size as f64, self.batch_size > 0, "> 0")?;
+        check("memory_capacity", self.memory_capacity as f64, self.memory_capacity >= self.batch_size, ">= batch_size")?;
+        check("momentum", self.momentum, (0.0..1.0).contains(&self.momentum), "[0, 1)")?;
+        check("checkpoint_interval", self.checkpoint_interval as f64, self.checkpoint_interval > 0, "> 0")?;
+        let il = &self.imitation;
+        check("imitation.learning_rate", il.learning_rate, il.learning_rate > 0.0, "> 0")?;
+        check("imitation.safety_space", il.safety_space, il.safety_space >= 0.0, ">= 0")?;
+        let rl = &self.rl;
+        check("rl.learning_rate", rl.learning_rate, rl.learning_rate > 0.0, "> 0")?;
+        for (name, v) in [("rl.epsilon_start", rl.epsilon_start), ("rl.epsilon_end", rl.epsilon_end)] {
+            check(name, v, (0.0..=1.0).contains(&v), "[0, 1]")?;
+        }
+        check("rl.target_update_interval", rl.target_update_interval as f64, rl.target_update_interval > 0, "> 0")?;
+        check("rl.validation_interval", rl.validation_interval as f64, rl.validation_interval > 0, "> 0")?;
+        check("humans", self.humans as f64, self.humans <= 200, "<= 200")?;
+        if self.net.as_ref().is_some_and(|n| n.kind() != self.model) {
+            return Err(ConfigError::OutOfRange { name: "net", value: 0.0, rule: "net.architecture must equal model" });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers() {
+        let c = TrainConfig::default();
+        assert_eq!(c.imitation.episodes, 3000);
+        assert_eq!(c.imitation.epochs, 50);
+        assert_eq!(c.imitation.learning_rate, 0.01);
+        assert_eq!(c.rl.episodes, 10_000);
+        assert_eq!(c.rl.learning_rate, 0.001);
+        assert_eq!((c.rl.epsilon_start, c.rl.epsilon_end, c.rl.epsilon_decay_episodes), (0.5, 0.1, 5000));
+        assert_eq!(c.gamma, 0.9);
+        assert_eq!(c.memory_capacity, 100_000);
+        assert_eq!(c.rl.target_update_interval, 50);
+        assert!(c.validate().is_ok());
+    }
+
+    #[test]
+    fn yaml_overrides_and_rejects_unknown_keys() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.yaml");
+        std::fs::write(&p, "humans: 5\nrl:\n  episodes: 20\n").unwrap();
+        let c = TrainConfig::from_yaml_file(&p).unwrap();
+        assert_eq!(c.humans, 5);
+        assert_eq!(c.rl.episodes, 20);
+        assert_eq!(c.rl.learning_rate, 0.001);
+        std::fs::write(&p, "humanz: 5\n").unwrap();
+        let e = TrainConfig::from_yaml_file(&p).unwrap_err().to_string();
+        assert!(e.contains("humanz"), "{e}");
+        std::fs::write(&p, "gamma: 1.5\n").unwrap();
+        assert!(matches!(TrainConfig::from_yaml_file(&p), Err(ConfigError::OutOfRange { name: "gamma", .. })));
+        assert!(matches!(TrainConfig::from_yaml_file(&dir.path().join("missing.yaml")), Err(ConfigError::Io { .. })));
+    }
+}

@@ -1,0 +1,80 @@
+//! Imitation learning from the ORCA demonstrator: collect demonstrations (in parallel: pure
+//! simulation, no networks), store (state, return) pairs, then fit the value network by MSE.
+
+use super::config::TrainConfig;
+use super::explorer::{return_targets, sample_episode};
+use super::replay::ReplayMemory;
+use crate::sim::{case_seed, scenario, OrcaParams, OrcaRobot, Outcome, Phase};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// What the demonstrations produced.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DemoStats {
+    /// Episodes run.
+    pub episodes: usize,
+    /// Episodes kept (success or collision).
+    pub kept: usize,
+    /// Successful episodes.
+    pub successes: usize,
+    /// Transitions stored.
+    pub transitions: usize,
+}
+
+/// Runs `cfg.imitation.episodes` ORCA episodes on the training seeds (2000 + i) with
+/// `threads` workers and stores every success and collision episode's (state, return) pairs.
+pub fn collect_demonstrations(cfg: &TrainConfig, memory: &mut ReplayMemory, threads: usize, progress: &indicatif::ProgressBar) -> Result<DemoStats, String> {
+    let sim = cfg.sim_config();
+    let n = cfg.imitation.episodes;
+    let params = OrcaParams { safety_space: cfg.imitation.safety_space, ..sim.orca };
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<(usize, crate::train::explorer::SampledEpisode)>> = Mutex::new(Vec::with_capacity(n));
+    let failure: Mutex<Option<String>> = Mutex::new(None);
+    std::thread::scope(|s| {
+        for _ in 0..threads.max(1) {
+            s.spawn(|| {
+                let mut robot = OrcaRobot::new(params);
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    if i >= n {
+                        return;
+                    }
+                    let seed = case_seed(Phase::Train, i);
+                    let mut world = scenario::generate(cfg.scenario, &sim, cfg.humans, seed);
+                    match sample_episode(&mut world, &sim, &mut robot, cfg.gamma) {
+                        Ok(ep) => {
+                            if let Ok(mut g) = results.lock() {
+                                g.push((i, ep));
+                            }
+                            progress.inc(1);
+                        }
+                        Err(e) => {
+                            if let Ok(mut g) = failure.lock() {
+                                g.get_or_insert(format!("demonstration {i} (seed {seed}): {e}"));
+                            }
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    let mut episodes = results.into_inner().map_err(|_| "a demonstration worker panicked".to_string())?;
+    // Deterministic storage order whatever the thread count.
+    episodes.sort_by_key(|(i, _)| *i);
+    let discount = cfg.gamma.powf(sim.time_step * sim.robot_v_pref);
+    let mut stats = DemoStats { episodes: n, ..Default::default() };
+    for (_, ep) in &episodes {
+        if ep.outcome == Outcome::Timeout {
+            continue;
+        }
+        stats.kept += 1;
+        stats.successes += usize::from(ep.outcome == Outcome::Success);
+        stats.transitions += ep.states.len();
+        memory.push(&ep.states, &return_targets(&ep.rewards, discount));
+    }
+    Ok(stats)
+}

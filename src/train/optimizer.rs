@@ -1,0 +1,161 @@
+//! SGD with momentum and Adam, written on tensors so that their state (momentum buffers,
+//! moments, step count) can be checkpointed: tch's optimisers keep it out of reach, and a
+//! resumed run must continue exactly where it stopped.
+
+use super::config::OptimizerKind;
+use std::collections::BTreeMap;
+use tch::{nn::VarStore, Tensor};
+
+/// An optimiser over the trainable variables of one VarStore.
+#[derive(Debug)]
+pub struct Optimizer {
+    kind: OptimizerKind,
+    lr: f64,
+    momentum: f64,
+    params: Vec<(String, Tensor)>,
+    /// SGD: momentum buffer; Adam: first moment.
+    m: Vec<Tensor>,
+    /// Adam: second moment (empty for SGD).
+    v: Vec<Tensor>,
+    step: i64,
+}
+
+const ADAM_BETAS: (f64, f64) = (0.9, 0.999);
+const ADAM_EPS: f64 = 1e-8;
+
+impl Optimizer {
+    /// An optimiser over `vs`'s trainable variables (sorted by name, so state order is stable).
+    pub fn new(vs: &VarStore, kind: OptimizerKind, lr: f64, momentum: f64) -> Self {
+        let trainable: Vec<Tensor> = vs.trainable_variables();
+        let mut params: Vec<(String, Tensor)> = vs
+            .variables()
+            .into_iter()
+            .filter(|(_, t)| trainable.iter().any(|p| p.data_ptr() == t.data_ptr()))
+            .collect();
+        params.sort_by(|a, b| a.0.cmp(&b.0));
+        let zeros = |p: &Vec<(String, Tensor)>| p.iter().map(|(_, t)| t.zeros_like()).collect::<Vec<_>>();
+        let m = zeros(&params);
+        let v = if kind == OptimizerKind::Adam { zeros(&params) } else { Vec::new() };
+        Optimizer { kind, lr, momentum, params, m, v, step: 0 }
+    }
+
+    /// Sets the learning rate (the state is kept).
+    pub fn set_lr(&mut self, lr: f64) {
+        self.lr = lr;
+    }
+
+    /// Clears every gradient.
+    pub fn zero_grad(&mut self) {
+        for (_, p) in &mut self.params {
+            p.zero_grad();
+        }
+    }
+
+    /// One update from the current gradients (PyTorch's semantics: SGD `buf = μ·buf + g`,
+    /// `p -= lr·buf`; Adam with bias correction).
+    pub fn step(&mut self) {
+        self.step += 1;
+        tch::no_grad(|| {
+            for (i, (_, p)) in self.params.iter_mut().enumerate() {
+                let g = p.grad();
+                if !g.defined() {
+                    continue;
+                }
+                match self.kind {
+                    OptimizerKind::Sgd => {
+                        let buf = &mut self.m[i];
+                        if self.step == 1 {
+                            buf.copy_(&g);
+                        } else {
+                            let _ = buf.g_mul_scalar_(self.momentum).g_add_(&g);
+                        }
+                        let _ = p.g_sub_(&(&*buf * self.lr));
+                    }
+                    OptimizerKind::Adam => {
+                        let (b1, b2) = ADAM_BETAS;
+                        let _ = self.m[i].g_mul_scalar_(b1).g_add_(&(&g * (1.0 - b1)));
+                        let _ = self.v[i].g_mul_scalar_(b2).g_add_(&(&g * &g * (1.0 - b2)));
+                        let c1 = 1.0 - b1.powi(self.step as i32);
+                        let c2 = 1.0 - b2.powi(self.step as i32);
+                        let denom = (&self.v[i] / c2).sqrt() + ADAM_EPS;
+                        let _ = p.g_sub_(&(&self.m[i] / &denom * (self.lr / c1)));
+                    }
+                }
+            }
+        });
+    }
+
+    /// The state as named tensors, for checkpoints.
+    pub fn state(&self) -> Vec<(String, Tensor)> {
+        let mut out = vec![("step".to_string(), Tensor::from_slice(&[self.step]))];
+        for (i, (name, _)) in self.params.iter().enumerate() {
+            out.push((format!("m.{name}"), self.m[i].shallow_clone()));
+            if let Some(v) = self.v.get(i) {
+                out.push((format!("v.{name}"), v.shallow_clone()));
+            }
+        }
+        out
+    }
+
+    /// Restores a state written by [`Optimizer::state`].
+    pub fn load_state(&mut self, tensors: Vec<(String, Tensor)>) -> Result<(), String> {
+        let map: BTreeMap<String, Tensor> = tensors.into_iter().collect();
+        let step = map.get("step").ok_or("optimizer checkpoint lacks `step`")?;
+        self.step = step.int64_value(&[0]);
+        for (i, (name, p)) in self.params.iter().enumerate() {
+            let m = map.get(&format!("m.{name}")).ok_or_else(|| format!("optimizer checkpoint lacks `m.{name}`"))?;
+            if m.size() != p.size() {
+                return Err(format!("optimizer state `m.{name}` has shape {:?}, expected {:?}", m.size(), p.size()));
+            }
+            tch::no_grad(|| self.m[i].copy_(m));
+            if self.kind == OptimizerKind::Adam {
+                let v = map.get(&format!("v.{name}")).ok_or_else(|| format!("optimizer checkpoint lacks `v.{name}`"))?;
+                tch::no_grad(|| self.v[i].copy_(v));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tch::{nn, nn::Module, Device, Kind};
+
+    fn fit(kind: OptimizerKind, lr: f64) -> (f64, f64) {
+        tch::manual_seed(0);
+        let vs = VarStore::new(Device::Cpu);
+        let lin = nn::linear(vs.root() / "l", 3, 1, Default::default());
+        let mut opt = Optimizer::new(&vs, kind, lr, 0.9);
+        let x = Tensor::randn([64, 3], (Kind::Float, Device::Cpu));
+        let y = x.sum_dim_intlist([1i64].as_slice(), true, Kind::Float);
+        let loss = |l: &nn::Linear| (l.forward(&x) - &y).square().mean(Kind::Float).double_value(&[]);
+        let before = loss(&lin);
+        for _ in 0..200 {
+            opt.zero_grad();
+            (lin.forward(&x) - &y).square().mean(Kind::Float).backward();
+            opt.step();
+        }
+        (before, loss(&lin))
+    }
+
+    #[test]
+    fn sgd_and_adam_reduce_a_regression_loss() {
+        for (kind, lr) in [(OptimizerKind::Sgd, 0.05), (OptimizerKind::Adam, 0.05)] {
+            let (before, after) = fit(kind, lr);
+            assert!(after < before * 0.01, "{kind:?}: {before} -> {after}");
+        }
+    }
+
+    #[test]
+    fn state_round_trips() {
+        let vs = VarStore::new(Device::Cpu);
+        let _lin = nn::linear(vs.root() / "l", 2, 1, Default::default());
+        let mut a = Optimizer::new(&vs, OptimizerKind::Adam, 0.1, 0.9);
+        a.step = 7;
+        let mut b = Optimizer::new(&vs, OptimizerKind::Adam, 0.1, 0.9);
+        b.load_state(a.state()).unwrap();
+        assert_eq!(b.step, 7);
+        assert!(b.load_state(vec![]).is_err());
+    }
+}

@@ -1,0 +1,355 @@
+//! The training loop — the only one — readable in one sitting.
+//!
+//! Phases, in order:
+//! 1. **set-up**: seeds, networks, replay memory; or everything restored from a checkpoint;
+//! 2. **imitation**: ORCA demonstrations → (state, return) pairs → `epochs` passes of MSE;
+//! 3. **RL**, per episode: *collect* one ε-greedy episode; *store* its transitions with TD
+//!    targets from the target network (success and collision episodes only); *update* with
+//!    `batches_per_episode` mini-batches; *sync* the target network every
+//!    `target_update_interval`; *log*; *eval* on the validation cases every
+//!    `validation_interval`; checkpoint every `checkpoint_interval`.
+//!
+//! With `rl.pipeline`, collection of episode k runs on a second core while the learner does
+//! episode k−1's update; the sampler then acts with weights one update old. Everything random
+//! derives from (seed, episode), so a run is deterministic given its seed and settings, and a
+//! resumed run continues exactly as an uninterrupted one would.
+
+use super::checkpoint::{self, Progress};
+use super::config::TrainConfig;
+use super::explorer::{sample_episode, td_targets, SampledEpisode};
+use super::imitation::{collect_demonstrations, DemoStats};
+use super::log::{CsvLog, LogRow};
+use super::optimizer::Optimizer;
+use super::replay::ReplayMemory;
+use super::schedule::{derive_seed, epsilon};
+use super::TrainError;
+use crate::policy::lookahead::{LookaheadConfig, LookaheadPolicy};
+use crate::policy::{ModelMetadata, ValueModel};
+use crate::sim::{case_seed, run_episode, scenario, Metrics, Outcome, Phase, SimConfig};
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::rngs::StdRng;
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use std::path::PathBuf;
+use std::time::Instant;
+use tch::{Kind, Tensor};
+
+/// Seed streams of [`derive_seed`].
+const STREAM_EXPLORE: u64 = 1;
+const STREAM_BATCHES: u64 = 2;
+const STREAM_IL_SHUFFLE: u64 = 3;
+
+/// Options of one `train` invocation that are not part of the experiment.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Continue from the run directory's checkpoint (error when there is none).
+    pub resume: bool,
+    /// Stop (after checkpointing) once this many RL episodes are done in total; `None` = all.
+    pub stop_after: Option<usize>,
+    /// Draw progress bars.
+    pub progress: bool,
+    /// Git commit recorded in the model metadata.
+    pub git_commit: String,
+}
+
+/// What a finished (or stopped) run produced.
+#[derive(Clone, Debug)]
+pub struct TrainSummary {
+    /// The run directory.
+    pub run_dir: PathBuf,
+    /// The final model file.
+    pub model_path: PathBuf,
+    /// The best-validation model file, if any validation ran.
+    pub best_model_path: Option<PathBuf>,
+    /// Imitation statistics (when imitation ran in this invocation).
+    pub demos: Option<DemoStats>,
+    /// Mean imitation loss of the first and last epoch (when it ran in this invocation).
+    pub imitation_loss: Option<(f64, f64)>,
+    /// RL episodes done in total.
+    pub rl_episodes_done: usize,
+    /// Last validation metrics.
+    pub last_validation: Option<Metrics>,
+}
+
+/// Trains per `cfg`; see the module docs for the phases.
+pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, TrainError> {
+    cfg.validate().map_err(|e| TrainError::Config(e.to_string()))?;
+    let sim = cfg.sim_config();
+    let run_dir = cfg.run_dir();
+    std::fs::create_dir_all(&run_dir).map_err(|e| TrainError::Io { path: run_dir.display().to_string(), reason: e.to_string() })?;
+    let config_path = run_dir.join("config.yaml");
+    let yaml = serde_yaml_ng::to_string(cfg).map_err(|e| TrainError::Config(e.to_string()))?;
+    std::fs::write(&config_path, &yaml).map_err(|e| TrainError::Io { path: config_path.display().to_string(), reason: e.to_string() })?;
+    log::info!("training configuration:\n{yaml}");
+    let started = Instant::now();
+    let net_cfg = cfg.net_config();
+    let mut meta = ModelMetadata::new(&net_cfg, cfg.preset, cfg.scenario, cfg.humans);
+    meta.training = serde_json::to_value(cfg).unwrap_or(serde_json::Value::Null);
+    meta.git_commit = opts.git_commit.clone();
+    meta.il_episodes = cfg.imitation.episodes as u64;
+
+    // 1. Set-up, or restore.
+    let (model, mut target, mut memory, mut progress, opt_state) = if opts.resume {
+        let r = checkpoint::load(&run_dir)?.ok_or_else(|| TrainError::Checkpoint {
+            path: checkpoint::checkpoint_dir(&run_dir).display().to_string(),
+            reason: "no checkpoint to resume from".into(),
+        })?;
+        log::info!("resuming at RL episode {} (imitation done: {})", r.progress.rl_episodes_done, r.progress.imitation_done);
+        (r.model, r.target, r.memory, r.progress, Some(r.optimizer_state))
+    } else {
+        let _ = std::fs::remove_dir_all(checkpoint::checkpoint_dir(&run_dir));
+        let model = ValueModel::new(&net_cfg, derive_seed(cfg.seed, 0, 0) as i64).map_err(|e| TrainError::Model(e.to_string()))?;
+        let target = model.try_clone().map_err(|e| TrainError::Model(e.to_string()))?;
+        (model, target, ReplayMemory::new(cfg.memory_capacity, cfg.humans), Progress::default(), None)
+    };
+    target.set_trainable(false);
+    let elapsed0 = progress.elapsed_s;
+    let elapsed = |t: &Instant| elapsed0 + t.elapsed().as_secs_f64();
+    let mut csv = CsvLog::open(&run_dir.join("log.csv"), progress.log_bytes)?;
+    let mut optimizer = Optimizer::new(model.var_store(), cfg.optimizer, cfg.imitation.learning_rate, cfg.momentum);
+    if let Some(state) = opt_state {
+        optimizer.load_state(state).map_err(|e| TrainError::Checkpoint { path: run_dir.display().to_string(), reason: e })?;
+    }
+
+    // 2. Imitation.
+    let mut summary_demos = None;
+    let mut imitation_loss = None;
+    if !progress.imitation_done {
+        let bar = bar(opts.progress, cfg.imitation.episodes, "demos");
+        let stats = collect_demonstrations(cfg, &mut memory, 2, &bar).map_err(TrainError::Episode)?;
+        bar.finish_and_clear();
+        log::info!(
+            "demonstrations: {} episodes, {} kept ({} successes), {} transitions",
+            stats.episodes, stats.kept, stats.successes, stats.transitions
+        );
+        let bar = bar_epochs(opts.progress, cfg.imitation.epochs);
+        let mut first_last = (f64::NAN, f64::NAN);
+        for epoch in 0..cfg.imitation.epochs {
+            let loss = imitation_epoch(cfg, &model, &mut optimizer, &memory, epoch);
+            if epoch == 0 {
+                first_last.0 = loss;
+            }
+            first_last.1 = loss;
+            csv.write(&LogRow { phase: "il_epoch".into(), episode: epoch, loss: Some(loss), elapsed_s: elapsed(&started), ..Default::default() })?;
+            bar.set_message(format!("loss {loss:.5}"));
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        log::info!("imitation loss: epoch 0 {:.5} → epoch {} {:.5}", first_last.0, cfg.imitation.epochs.saturating_sub(1), first_last.1);
+        target.copy_weights_from(&model).map_err(|e| TrainError::Model(e.to_string()))?;
+        progress.imitation_done = true;
+        progress.log_bytes = csv.bytes()?;
+        progress.elapsed_s = elapsed(&started);
+        checkpoint::save(&run_dir, &model, &target, &optimizer, &memory, &progress, &meta)?;
+        summary_demos = Some(stats);
+        imitation_loss = Some(first_last);
+    }
+
+    // 3. RL.
+    optimizer.set_lr(cfg.rl.learning_rate);
+    let look = LookaheadConfig { gamma: cfg.gamma, ..LookaheadConfig::for_sim(&sim) };
+    let (mut sampler_vs, sampler_net) = acting_copy(&model)?;
+    let mut sampler = LookaheadPolicy::new(sampler_net, &look).map_err(|e| TrainError::Config(e.to_string()))?;
+    let discount = cfg.gamma.powf(sim.time_step * sim.robot_v_pref);
+    let end = cfg.rl.episodes.min(opts.stop_after.unwrap_or(usize::MAX));
+    let bar = bar(opts.progress, cfg.rl.episodes, "RL");
+    bar.set_position(progress.rl_episodes_done as u64);
+    let mut last_validation = None;
+    let mut recent: std::collections::VecDeque<Outcome> = std::collections::VecDeque::new();
+    while progress.rl_episodes_done < end {
+        let k = progress.rl_episodes_done;
+        let eps = epsilon(k, cfg.rl.epsilon_start, cfg.rl.epsilon_end, cfg.rl.epsilon_decay_episodes);
+        sampler.set_epsilon(eps).map_err(|e| TrainError::Config(e.to_string()))?;
+        sampler.seed(derive_seed(cfg.seed, STREAM_EXPLORE, k as u64));
+        let mut world = scenario::generate(cfg.scenario, &sim, cfg.humans, case_seed(Phase::Train, cfg.imitation.episodes + k));
+        let mut batch_rng = StdRng::seed_from_u64(derive_seed(cfg.seed, STREAM_BATCHES, k as u64));
+
+        // collect ∥ update (the update uses the memory as of the previous episode).
+        let (episode, loss) = if cfg.rl.pipeline {
+            std::thread::scope(|s| {
+                let handle = s.spawn(|| {
+                    tch::set_num_threads(1);
+                    sample_episode(&mut world, &sim, &mut sampler, cfg.gamma)
+                });
+                let loss = update(cfg, &model, &mut optimizer, &memory, &mut batch_rng);
+                (handle.join().unwrap_or_else(|_| Err("sampler thread panicked".into())), loss)
+            })
+        } else {
+            let ep = sample_episode(&mut world, &sim, &mut sampler, cfg.gamma);
+            (ep, f64::NAN)
+        };
+        let episode: SampledEpisode = episode.map_err(TrainError::Episode)?;
+        // store
+        if episode.outcome.is_terminal() {
+            let targets = td_targets(&episode, target.net(), discount);
+            memory.push(&episode.states, &targets);
+        }
+        let loss = if cfg.rl.pipeline { loss } else { update(cfg, &model, &mut optimizer, &memory, &mut batch_rng) };
+        sampler_vs.copy(model.var_store()).map_err(|e| TrainError::Model(e.to_string()))?;
+        progress.rl_episodes_done += 1;
+        // sync target
+        if progress.rl_episodes_done % cfg.rl.target_update_interval == 0 {
+            target.copy_weights_from(&model).map_err(|e| TrainError::Model(e.to_string()))?;
+        }
+        // log
+        recent.push_back(episode.outcome);
+        if recent.len() > 100 {
+            recent.pop_front();
+        }
+        let flag = |o: Outcome| Some(f64::from(u8::from(episode.outcome == o)));
+        csv.write(&LogRow {
+            phase: "rl".into(),
+            episode: k,
+            epsilon: Some(eps),
+            success: flag(Outcome::Success),
+            collision: flag(Outcome::Collision),
+            timeout: flag(Outcome::Timeout),
+            reward: Some(episode.discounted_return),
+            loss: loss.is_finite().then_some(loss),
+            mean_time: None,
+            elapsed_s: elapsed(&started),
+        })?;
+        let sr = recent.iter().filter(|o| **o == Outcome::Success).count() as f64 / recent.len() as f64;
+        bar.set_message(format!("ε {eps:.2} SR(100) {sr:.2} loss {loss:.4}"));
+        bar.inc(1);
+        // eval
+        if progress.rl_episodes_done % cfg.rl.validation_interval == 0 || progress.rl_episodes_done == cfg.rl.episodes {
+            let m = validate(cfg, &sim, &look, &model)?;
+            log::info!(
+                "validation after {} RL episodes: SR {:.2} CR {:.2} TO {:.2}",
+                progress.rl_episodes_done, m.success_rate, m.collision_rate, m.timeout_rate
+            );
+            csv.write(&LogRow {
+                phase: "val".into(),
+                episode: progress.rl_episodes_done,
+                success: Some(m.success_rate),
+                collision: Some(m.collision_rate),
+                timeout: Some(m.timeout_rate),
+                reward: Some(m.mean_return),
+                mean_time: m.mean_time,
+                elapsed_s: elapsed(&started),
+                ..Default::default()
+            })?;
+            let better = progress.best_validation.is_none_or(|(best, _)| m.success_rate > best);
+            progress.last_validation = serde_json::to_value(&m).ok();
+            if better {
+                progress.best_validation = Some((m.success_rate, progress.rl_episodes_done));
+                let mut best_meta = meta.clone();
+                best_meta.rl_episodes = progress.rl_episodes_done as u64;
+                best_meta.validation = progress.last_validation.clone();
+                model.save(run_dir.join("best.safetensors"), &best_meta).map_err(|e| TrainError::Model(e.to_string()))?;
+            }
+            last_validation = Some(m);
+        }
+        // checkpoint
+        if progress.rl_episodes_done % cfg.checkpoint_interval == 0 || progress.rl_episodes_done == end {
+            progress.log_bytes = csv.bytes()?;
+            progress.elapsed_s = elapsed(&started);
+            meta.rl_episodes = progress.rl_episodes_done as u64;
+            meta.validation = progress.last_validation.clone();
+            checkpoint::save(&run_dir, &model, &target, &optimizer, &memory, &progress, &meta)?;
+        }
+    }
+    bar.finish_and_clear();
+    progress.log_bytes = csv.bytes()?;
+    meta.rl_episodes = progress.rl_episodes_done as u64;
+    meta.validation = progress.last_validation.clone();
+    let model_path = run_dir.join("model.safetensors");
+    model.save(&model_path, &meta).map_err(|e| TrainError::Model(e.to_string()))?;
+    let best = run_dir.join("best.safetensors");
+    Ok(TrainSummary {
+        run_dir,
+        model_path,
+        best_model_path: best.exists().then_some(best),
+        demos: summary_demos,
+        imitation_loss,
+        rl_episodes_done: progress.rl_episodes_done,
+        last_validation,
+    })
+}
+
+/// One pass over the memory in shuffled mini-batches; returns the mean MSE.
+fn imitation_epoch(cfg: &TrainConfig, model: &ValueModel, opt: &mut Optimizer, memory: &ReplayMemory, epoch: usize) -> f64 {
+    let mut order: Vec<i64> = (0..memory.len() as i64).collect();
+    order.shuffle(&mut StdRng::seed_from_u64(derive_seed(cfg.seed, STREAM_IL_SHUFFLE, epoch as u64)));
+    let mut total = 0.0;
+    let mut count = 0;
+    for chunk in order.chunks(cfg.batch_size) {
+        let (batch, targets) = memory.gather(&Tensor::from_slice(chunk));
+        total += sgd_step(model, opt, &batch, &targets);
+        count += 1;
+    }
+    if count == 0 {
+        f64::NAN
+    } else {
+        total / count as f64
+    }
+}
+
+/// `batches_per_episode` random mini-batches; returns the mean MSE (NaN with an empty memory).
+fn update(cfg: &TrainConfig, model: &ValueModel, opt: &mut Optimizer, memory: &ReplayMemory, rng: &mut StdRng) -> f64 {
+    let mut total = 0.0;
+    let mut count = 0;
+    for _ in 0..cfg.rl.batches_per_episode {
+        let Some((batch, targets)) = memory.sample(cfg.batch_size, rng) else { break };
+        total += sgd_step(model, opt, &batch, &targets);
+        count += 1;
+    }
+    if count == 0 {
+        f64::NAN
+    } else {
+        total / count as f64
+    }
+}
+
+/// One MSE gradient step; returns the loss.
+fn sgd_step(model: &ValueModel, opt: &mut Optimizer, batch: &crate::policy::nets::StateBatch, targets: &Tensor) -> f64 {
+    opt.zero_grad();
+    let values = model.net().forward(batch);
+    let loss = (values - targets).square().mean(Kind::Float);
+    loss.backward();
+    opt.step();
+    loss.double_value(&[])
+}
+
+/// Greedy episodes on the validation cases (seeds 0..n).
+fn validate(cfg: &TrainConfig, sim: &SimConfig, look: &LookaheadConfig, model: &ValueModel) -> Result<Metrics, TrainError> {
+    let (_vs, net) = acting_copy(model)?;
+    let mut policy = LookaheadPolicy::new(net, look).map_err(|e| TrainError::Config(e.to_string()))?;
+    let mut records = Vec::with_capacity(cfg.rl.validation_cases);
+    for i in 0..cfg.rl.validation_cases {
+        let seed = case_seed(Phase::Val, i);
+        let mut world = scenario::generate(cfg.scenario, sim, cfg.humans, seed);
+        let (rec, _) = run_episode(&mut world, sim, &mut policy, i, seed, false).map_err(|e| TrainError::Episode(e.to_string()))?;
+        records.push(rec);
+    }
+    Ok(Metrics::from_records(&records))
+}
+
+/// A copy of `model`'s network for acting on another thread, in its own VarStore (returned so
+/// that the learner's weights can be copied in after each update).
+fn acting_copy(model: &ValueModel) -> Result<(tch::nn::VarStore, Box<dyn crate::policy::nets::ValueNet>), TrainError> {
+    let mut vs = tch::nn::VarStore::new(tch::Device::Cpu);
+    let net = crate::policy::nets::build(&vs.root(), model.config());
+    vs.copy(model.var_store()).map_err(|e| TrainError::Model(e.to_string()))?;
+    vs.freeze();
+    Ok((vs, net))
+}
+
+fn bar(show: bool, len: usize, what: &str) -> ProgressBar {
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(len as u64);
+    b.set_style(
+        ProgressStyle::with_template("{prefix:>6} [{bar:30}] {pos}/{len} {per_sec} eta {eta} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    b.set_prefix(what.to_string());
+    b
+}
+
+fn bar_epochs(show: bool, epochs: usize) -> ProgressBar {
+    bar(show, epochs, "IL")
+}
