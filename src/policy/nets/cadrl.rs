@@ -21,7 +21,7 @@ use tch::{Kind, Tensor};
 #[serde(default, deny_unknown_fields)]
 pub struct CadrlConfig {
     /// Hidden sizes of the pairwise value MLP, which ends in one value (default:
-    /// `[150, 100, 100]`; each in `1..=4096`, may be empty).
+    /// `[150, 100, 100]`; each in `1..=1024`, may be empty).
     pub value_hidden: Vec<i64>,
 }
 

@@ -21,10 +21,10 @@ use tch::{Kind, Tensor};
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LstmRlConfig {
-    /// LSTM hidden size (default: `50`, range `1..=4096`).
+    /// LSTM hidden size (default: `50`, range `1..=1024`).
     pub hidden: i64,
     /// Hidden sizes of the value MLP on `[δr ; h]`, which ends in one value (default:
-    /// `[150, 100, 100]`; each in `1..=4096`, may be empty).
+    /// `[150, 100, 100]`; each in `1..=1024`, may be empty).
     pub value_hidden: Vec<i64>,
 }
 

@@ -65,9 +65,10 @@ pub trait ValueNet: Send {
     }
 }
 
-/// Largest layer size a configuration may ask for (guards against absurd sizes in a model
-/// file's metadata, which would otherwise make libtorch allocate gigabytes or abort).
-pub const MAX_LAYER_DIM: i64 = 4096;
+/// Largest layer size a configuration may ask for (the defaults are 50–150). It guards against
+/// absurd sizes in a model file's metadata: the network is built before its tensors can be
+/// checked, and CAM-RL at H = 1024 already holds about 20 M parameters.
+pub const MAX_LAYER_DIM: i64 = 1024;
 
 /// The architecture and dimensions of a value network: what [`build`] needs, and what a model
 /// file records. Serialised with the architecture as a tag beside the dimensions, e.g.

@@ -22,17 +22,17 @@ use tch::{Kind, Tensor};
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SarlConfig {
-    /// Output sizes of `mlp1` on the 12-value pair (default: `[150, 100]`; each in `1..=4096`,
+    /// Output sizes of `mlp1` on the 12-value pair (default: `[150, 100]`; each in `1..=1024`,
     /// at least one). ReLU after every layer; the last size is `e_i`'s.
     pub mlp1_dims: Vec<i64>,
-    /// Output sizes of `mlp2` on `e_i` (default: `[100, 50]`; each in `1..=4096`, at least
+    /// Output sizes of `mlp2` on `e_i` (default: `[100, 50]`; each in `1..=1024`, at least
     /// one). ReLU after every layer; the last size is the crowd feature's.
     pub mlp2_dims: Vec<i64>,
     /// Hidden sizes of the attention MLP, which ends in one score (default: `[100, 100]`; each
-    /// in `1..=4096`, may be empty).
+    /// in `1..=1024`, may be empty).
     pub attention_hidden: Vec<i64>,
     /// Hidden sizes of the value MLP on `[δr ; crowd]`, which ends in one value (default:
-    /// `[150, 100, 100]`; each in `1..=4096`, may be empty).
+    /// `[150, 100, 100]`; each in `1..=1024`, may be empty).
     pub value_hidden: Vec<i64>,
     /// Feed the mean of `e` over the humans to the attention beside `e_i` (default: `true`, as
     /// CrowdNav's `with_global_state`).
