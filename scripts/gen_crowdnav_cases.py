@@ -25,9 +25,13 @@ The `paper` preset is camrl's extension, NOT CrowdNav: the same procedure with c
 square width 16, and each human's v_pref drawn as `np.random.uniform(0.5, 3.0)` first, before
 its position (where CrowdNav's `sample_random_attributes` would draw). The radius stays fixed.
 
-Usage: .venv/bin/python scripts/gen_crowdnav_cases.py [out_dir]
+Usage: .venv/bin/python scripts/gen_crowdnav_cases.py [out_dir] [--check-upstream CROWD_SIM_PY]
 Writes `<preset>_<scenario>_<n>.json` for scenario in {circle, square}, n in {5, 10},
 20 test cases (seeds 1000..1019) each.
+
+`--check-upstream` additionally runs CrowdNav's own, unmodified `crowd_sim/envs/crowd_sim.py`
+(with gym, rvo2, matplotlib and the Agent class stubbed out) on the crowdnav preset and fails
+unless every case it generates is bit-identical to this transcription's.
 """
 
 import json
@@ -143,7 +147,82 @@ def generate_case(cfg, scenario, n_humans, seed):
     }
 
 
+def check_upstream(crowd_sim_py, out_dir):
+    """Runs CrowdNav's own `CrowdSim.reset` and compares with the JSON just written."""
+    import configparser
+    import types
+    for name in ["gym", "rvo2", "matplotlib", "matplotlib.lines", "crowd_sim", "crowd_sim.envs",
+                 "crowd_sim.envs.utils", "crowd_sim.envs.utils.info", "crowd_sim.envs.utils.utils",
+                 "crowd_sim.envs.utils.human"]:
+        sys.modules.setdefault(name, types.ModuleType(name))
+    sys.modules["gym"].Env = object
+    sys.modules["matplotlib"].patches = None
+    sys.modules["crowd_sim.envs.utils.utils"].point_to_segment_dist = None
+
+    class StubPolicy:
+        multiagent_training = True
+        time_step = None
+
+    class StubAgent(Agent):
+        # The parts of CrowdNav's Agent that `reset` touches (agent.py, same commit).
+        def __init__(self, config, section):
+            super().__init__(config.getfloat(section, "radius"), config.getfloat(section, "v_pref"))
+            self.visible = config.getboolean(section, "visible")
+            self.policy = StubPolicy()
+            self.sensor = config.get(section, "sensor")
+
+        def set(self, px, py, gx, gy, vx=0, vy=0, theta=0, radius=None, v_pref=None):
+            super().set(px, py, gx, gy)
+
+        def get_observable_state(self):
+            return None
+
+    sys.modules["crowd_sim.envs.utils.human"].Human = StubAgent
+    namespace = {}
+    with open(crowd_sim_py) as f:
+        exec(compile(f.read(), crowd_sim_py, "exec"), namespace)
+    cfg = PRESETS["crowdnav"]
+    mismatches = 0
+    for scenario in ("circle", "square"):
+        for n_humans in (5, 10):
+            config = configparser.RawConfigParser()
+            config.read_dict({
+                "env": {"time_limit": "25", "time_step": "0.25", "val_size": "100",
+                        "test_size": "500", "randomize_attributes": "false"},
+                "reward": {"success_reward": "1", "collision_penalty": "-0.25",
+                           "discomfort_dist": str(cfg["discomfort_dist"]),
+                           "discomfort_penalty_factor": "0.5"},
+                "sim": {"train_val_sim": scenario + "_crossing", "test_sim": scenario + "_crossing",
+                        "square_width": str(cfg["square_width"]),
+                        "circle_radius": str(cfg["circle_radius"]), "human_num": str(n_humans)},
+                "humans": {"visible": "true", "policy": "orca", "radius": str(cfg["human_radius"]),
+                           "v_pref": str(cfg["v_pref"]), "sensor": "coordinates"},
+                "robot": {"visible": "false", "policy": "none", "radius": str(cfg["robot_radius"]),
+                          "v_pref": "1", "sensor": "coordinates"},
+            })
+            env = namespace["CrowdSim"]()
+            env.configure(config)
+            env.set_robot(StubAgent(config, "robot"))
+            with open(os.path.join(out_dir, f"crowdnav_{scenario}_{n_humans}.json")) as f:
+                ours = json.load(f)["cases"]
+            for i, case in enumerate(ours):
+                env.reset("test", test_case=i)
+                for h, r in zip(env.humans, case["humans"]):
+                    if (h.px, h.py, h.gx, h.gy) != (r["px"], r["py"], r["gx"], r["gy"]):
+                        mismatches += 1
+    print(f"upstream check: {mismatches} mismatching humans")
+    if mismatches:
+        sys.exit(1)
+
+
 def main():
+    args = sys.argv[1:]
+    upstream = None
+    if "--check-upstream" in args:
+        k = args.index("--check-upstream")
+        upstream = args[k + 1]
+        del args[k:k + 2]
+    sys.argv = sys.argv[:1] + args
     out_dir = sys.argv[1] if len(sys.argv) > 1 else os.path.join(
         os.path.dirname(os.path.abspath(__file__)), "..", "tests", "data", "crowdnav_cases")
     os.makedirs(out_dir, exist_ok=True)
@@ -165,6 +244,8 @@ def main():
                     json.dump(doc, f, indent=1)
                     f.write("\n")
                 print(path)
+    if upstream is not None:
+        check_upstream(upstream, out_dir)
 
 
 if __name__ == "__main__":

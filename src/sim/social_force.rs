@@ -33,29 +33,36 @@ const COINCIDENT: f64 = 1e-9;
 /// Social Force parameters, per unit mass.
 ///
 /// Sources of the defaults: τ = 0.5 s is Helbing & Molnár 1995's relaxation time, also
-/// PySocialForce's `relaxation_time`/`tau`; the 1.3 speed cap is PySocialForce's
-/// `max_speed_multiplier` (Helbing 2000 caps at a v_max too). The CrowdNav-family SFM
-/// (Shuijing725/CrowdNav_Prediction_AttnGraph, `sf.A = 2`, `sf.B = 1`, `sf.KI = 1`) uses
-/// A = 2 m/s², B = 1 m, τ = 1 s; Helbing 2000 uses A = 2000 N / 80 kg = 25 m/s², B = 0.08 m at
-/// a millisecond step. At our Δt = 0.25 s neither keeps 1 m/s head-on pairs apart (A = 2,
-/// B = 1 overlaps by up to 6 cm; B = 0.08 reacts within one step, too late), so we use
-/// A = 5 m/s², B = 0.5 m: in a scan over A ∈ {2…12}, B ∈ {0.3…0.8} this is the weakest setting
-/// that keeps head-on 1 m/s pairs and 10-human 4 m circle crossings at 1 m/s clear, while
-/// larger A or B made humans jam in the paper's circle. Contact forces stay off by default:
-/// Helbing 2000's k = 1.2·10⁵ kg/s² / 80 kg = 1500 s⁻² is unstable at Δt = 0.25 s.
+/// PySocialForce's `relaxation_time`/`tau`; B = 0.3 m is Helbing & Molnár 1995's range σ (also
+/// the `socialforce`/PySocialForce pedestrian potential); the 1.3 speed cap is PySocialForce's
+/// `max_speed_multiplier`. For A there is no value made for our step: the CrowdNav-family SFM
+/// (Shuijing725/CrowdNav_Prediction_AttnGraph: `sf.A = 2`, `sf.B = 1`, `sf.KI = 1`) uses
+/// A = 2 m/s², B = 1 m, τ = 1 s and lets 1 m/s head-on pairs overlap at Δt = 0.25 s; Helbing
+/// 2000's A = 2000 N / 80 kg = 25 m/s², B = 0.08 m assumes a millisecond step. A = 8 m/s² and
+/// λ = 0.5 come from a scan (A ∈ 2…12 m/s², B ∈ 0.3…1 m, λ ∈ 0.3…1; 30 seeds of 10-human
+/// circle and square crossings of both presets, half ORCA, robot parked away): the setting with
+/// no SFM overlap beyond 5 cm in any `crowdnav`-sized case and the most humans at their goals
+/// after 40 s; larger A pushed humans off their goals, smaller A or longer B overlapped more.
+/// Fast (up to 3 m/s) `paper` humans still overlap in about half of the circle cases: at
+/// 7.8 m/s closing speed one 0.25 s step is ~2 m, which a reactive force cannot anticipate.
+/// Contact forces stay off by default: Helbing 2000's k = 1.2·10⁵ kg/s² / 80 kg = 1500 s⁻² is
+/// unstable at Δt = 0.25 s.
+///
+/// Missing fields deserialize to their defaults, so older configs keep loading.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct SocialForceParams {
     /// Relaxation time τ toward the desired velocity, s (default: `0.5`, Helbing & Molnár
     /// 1995; range `(0, ∞)`, keep `Δt/τ ≤ 1` for a non-oscillating Euler step).
     pub relaxation_time: f64,
-    /// Social repulsion strength A, m/s² (acceleration at touching discs; default: `5.0`,
+    /// Social repulsion strength A, m/s² (acceleration at touching discs; default: `8.0`,
     /// range `[0, ∞)`).
     pub repulsion_strength: f64,
-    /// Social repulsion range B, m (e-folding distance of the repulsion; default: `0.5`,
-    /// range `(0, ∞)`).
+    /// Social repulsion range B, m (e-folding distance of the repulsion; default: `0.3`,
+    /// Helbing & Molnár 1995's σ; range `(0, ∞)`).
     pub repulsion_range: f64,
     /// Anisotropy λ: weight of agents straight behind relative to those straight ahead
-    /// (default: `1.0`, isotropic, as Helbing 2000's circular specification and the
+    /// (default: `0.5`; `1.0` is isotropic, as Helbing 2000's circular specification and the
     /// CrowdNav-family SFM; range `[0, 1]`).
     pub anisotropy: f64,
     /// Body (contact) stiffness k per unit mass, s⁻², applied only while discs overlap
@@ -74,9 +81,9 @@ impl Default for SocialForceParams {
     fn default() -> Self {
         SocialForceParams {
             relaxation_time: 0.5,
-            repulsion_strength: 5.0,
-            repulsion_range: 0.5,
-            anisotropy: 1.0,
+            repulsion_strength: 8.0,
+            repulsion_range: 0.3,
+            anisotropy: 0.5,
             body_stiffness: 0.0,
             slowdown_distance: 1.0,
             max_speed_factor: 1.3,
@@ -295,6 +302,19 @@ mod tests {
     }
 
     #[test]
+    fn missing_fields_take_defaults() {
+        let p: SocialForceParams =
+            serde_json::from_str(r#"{"repulsion_strength": 3.0}"#).expect("parses");
+        assert_eq!(
+            p,
+            SocialForceParams {
+                repulsion_strength: 3.0,
+                ..Default::default()
+            }
+        );
+    }
+
+    #[test]
     fn defaults_validate() {
         assert!(SocialForceParams::default().validate().is_ok());
         let bad = SocialForceParams {
@@ -338,9 +358,11 @@ mod tests {
             velocity: Vec2::zeros(),
             radius: 0.3,
         };
-        let touching = repulsion_force(&me, &at(0.6), Vec2::zeros(), &p);
+        // Walking toward the other agent (straight ahead): full weight whatever λ is.
+        let ahead = vec2(1.0, 0.0);
+        let touching = repulsion_force(&me, &at(0.6), ahead, &p);
         assert!((touching - vec2(-p.repulsion_strength, 0.0)).norm() < 1e-12);
-        let farther = repulsion_force(&me, &at(0.6 + p.repulsion_range), Vec2::zeros(), &p);
+        let farther = repulsion_force(&me, &at(0.6 + p.repulsion_range), ahead, &p);
         assert!((farther.norm() - p.repulsion_strength / std::f64::consts::E).abs() < 1e-12);
     }
 
