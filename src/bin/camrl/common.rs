@@ -1,6 +1,7 @@
 //! Arguments shared by several subcommands, and building a policy by name.
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
+use camrl::policy::{LookaheadConfig, LookaheadPolicy, ValueModel};
 use camrl::sim::{OrcaParams, OrcaRobot, Preset, RobotPolicy, ScenarioKind, SimConfig};
 use clap::Args;
 use std::path::PathBuf;
@@ -48,13 +49,24 @@ pub struct PolicyArgs {
 impl PolicyArgs {
     /// Builds one instance of the policy (call once per worker thread).
     pub fn build(&self, cfg: &SimConfig) -> Result<Box<dyn RobotPolicy>> {
-        let _ = cfg;
         match self.policy.as_str() {
             "orca" => {
                 let params = OrcaParams { safety_space: self.safety_space, ..cfg.orca };
                 Ok(Box::new(OrcaRobot::new(params)))
             }
-            other => bail!("unknown policy `{other}` (learned policies need the policy layer; expected `orca`)"),
+            "cam_rl" | "sarl" | "lstm_rl" | "cadrl" => {
+                let Some(path) = &self.model else {
+                    bail!("policy `{}` needs --model FILE (a trained model, e.g. models/cam_rl.safetensors)", self.policy)
+                };
+                let (model, meta) = ValueModel::load(path).with_context(|| format!("loading {}", path.display()))?;
+                let kind = serde_json::to_value(meta.architecture)?.as_str().unwrap_or_default().to_string();
+                if kind != self.policy {
+                    bail!("{} holds a `{kind}` network, not `{}`", path.display(), self.policy);
+                }
+                let policy = LookaheadPolicy::new(Box::new(model), &LookaheadConfig::for_sim(cfg))?;
+                Ok(Box::new(policy))
+            }
+            other => bail!("unknown policy `{other}` (expected orca, cam_rl, sarl, lstm_rl or cadrl)"),
         }
     }
 
