@@ -1,1 +1,6 @@
 //! Integration tests, built as one binary. Each module's purpose is on its line.
+
+// Navigation core scenarios: stale/invalid/goal output rule, limits, frames, closed loop with the simulator.
+mod nav_core;
+// Training end to end on a tiny budget: loss, model file, resume.
+mod train_smoke;

@@ -1,1 +1,47 @@
-//! Layer `nav` (being written).
+//! Layer `nav`: the pure navigation core shared by the live node, bag replay and the
+//! closed-loop tests (DESIGN §1, §6). No ROS, tch or DDS types: plain inputs in, a plain
+//! base-frame [`Command`] out, every time given by the caller.
+//!
+//! It owns input buffering and validation, staleness (two clocks), the goal check, human
+//! selection and prediction, the velocity limits and the "one zero, then silence" output
+//! rule. It does not own message conversion (`ros/convert.rs`), parameter names
+//! (`ros/params.rs`), publishing, or the policy itself (any [`crate::sim::RobotPolicy`]: the
+//! learned CAM-RL lookahead, or [`crate::sim::OrcaRobot`]).
+//!
+//! Data flow of one control period:
+//! 1. the caller converts messages into [`OdomInput`], [`HumansInput`] and [`GoalInput`] and
+//!    hands them over with their steady receive time ([`Navigator::set_odom`], …); invalid
+//!    values are rejected on arrival ([`validate_humans`]) and block planning;
+//! 2. every `control_period` the caller calls [`Navigator::tick`] with [`NavTime`] (ROS and
+//!    steady clock);
+//! 3. [`Navigator::plan`] checks freshness ([`check_fresh`]), the goal ([`goal_reached`]),
+//!    predicts and selects humans ([`predict_position`], [`select_nearest`]), builds the
+//!    odom-frame joint state and asks the policy;
+//! 4. the velocity is limited ([`limit_velocity`]) and rotated into the base frame
+//!    ([`odom_to_base`]);
+//! 5. the [`TickOutput`] says what to publish ([`TickAction`]), why not, the per-human
+//!    attention and the planning time.
+//!
+//! Frames: `*_odom` is the odom frame (REP-105, fixed), `*_base` the robot's `base_link`.
+
+mod config;
+mod error;
+mod goal;
+mod input;
+mod limits;
+mod navigator;
+mod output;
+mod tracking;
+mod watchdog;
+
+pub use config::NavConfig;
+pub use error::{ConfigError, InputKind, NavError};
+pub use goal::{goal_reached, is_new_goal, SAME_GOAL_DISTANCE};
+pub use input::{GoalInput, HumanTrack, HumansInput, OdomInput};
+pub use limits::{base_to_odom, cap_speed, limit_accel, limit_velocity, odom_to_base};
+pub use navigator::Navigator;
+pub use output::{Command, HumanAttention, InputAges, TickAction, TickOutput};
+pub use tracking::{
+    predict_position, select_nearest, validate_humans, validate_track, MAX_TRACK_RADIUS,
+};
+pub use watchdog::{check_fresh, input_age, InputTimes, NavTime};

@@ -1,0 +1,238 @@
+//! [`NavConfig`]: the validated configuration of the navigation core.
+//!
+//! This module owns the field list, the defaults (one `impl Default`) and the range checks. It
+//! does not know parameter names of the ROS node or YAML files: `ros/params.rs` turns its raw
+//! `NavParams` into a `NavConfig` and calls [`NavConfig::validate`] (DESIGN §6, STYLE §6
+//! "Parameters"). Invalid values are rejected with [`ConfigError::OutOfRange`], never fixed.
+
+use super::error::ConfigError;
+
+/// Configuration of the navigation core. SI units; every default is stated on its field and
+/// set in the one `impl Default`. Build it, then [`NavConfig::validate`] it (the
+/// [`crate::nav::Navigator`] does so on construction and on every config swap).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NavConfig {
+    /// Control (decision) period, s (default: `0.25`, the training Δt of DESIGN §2; range
+    /// `(0, 5]`). The policy is asked to plan for this step and the acceleration limit allows
+    /// `max_accel · control_period` of velocity change per command.
+    pub control_period: f64,
+    /// Odometry and humans are stale when older than this, s, by the steady clock (since
+    /// receipt) or by their stamps (default: `0.5` = two control periods; range `(0, 60]`).
+    pub input_timeout: f64,
+    /// The goal is stale when older than this, s, by the steady clock or its stamp (default:
+    /// `0.5`, equal to `input_timeout` as DESIGN §6 asks, so a goal must be re-published;
+    /// range `(0, ∞]`: `inf` accepts a goal sent once, as RViz does).
+    pub goal_timeout: f64,
+    /// Robot disc radius, m (default: `0.3`, DESIGN §2; range `(0, 5]`).
+    pub robot_radius: f64,
+    /// Robot preferred speed given to the policy, m/s (default: `1.0`, DESIGN §2; range
+    /// `(0, 10]`). The learned policy's action speeds are fractions of it.
+    pub v_pref: f64,
+    /// Radius of a tracked human whose track has no radius, m (default: `0.3`, DESIGN §2;
+    /// range `(0, 5]`).
+    pub human_radius: f64,
+    /// At most this many humans, the nearest to the robot (surface distance), go to the policy
+    /// (default: `20`; range `[1, 1000]`). Bounds the decision time (DESIGN §9: ≈ 5 ms at 20).
+    pub max_humans: usize,
+    /// Cap on the combined planar speed `√(vx² + vy²)` of the command, m/s (default: `1.0` =
+    /// `v_pref`; range `(0, 10]`).
+    pub max_speed: f64,
+    /// Cap on the change of the planar velocity vector between commands, m/s² (default: `2.0`;
+    /// range `(0, 100]`). Why 2.0: the policy was trained with instantaneous velocity changes,
+    /// so a tight limit makes the robot lag the plan; 2 m/s² allows 0.5 m/s per 0.25 s period —
+    /// more than the gap between adjacent action speeds (≤ 0.29 m/s) or a 22.5° turn at
+    /// 1 m/s (0.39 m/s), and 0 → 1 m/s in two periods — while staying within what small
+    /// holonomic bases deliver (≈ 1–3 m/s²).
+    pub max_accel: f64,
+    /// The goal is reached when the robot's centre is closer than this to it, m (default:
+    /// `0.3` = the robot radius, the simulator's rule of DESIGN §2; range `(0, 10]`).
+    pub goal_tolerance: f64,
+    /// Whether human positions are moved forward to the decision time by
+    /// `velocity · (now − stamp)` before planning (default: `true`, DESIGN §6).
+    pub predict_humans: bool,
+    /// Tracks faster than this are rejected as invalid input, m/s (default: `5.0`: the fastest
+    /// simulated human walks at 3.0 m/s · 1.3 (social force cap) = 3.9 m/s; range `(0, 100]`).
+    pub max_human_speed: f64,
+}
+
+impl Default for NavConfig {
+    fn default() -> Self {
+        NavConfig {
+            control_period: 0.25,
+            input_timeout: 0.5,
+            goal_timeout: 0.5,
+            robot_radius: 0.3,
+            v_pref: 1.0,
+            human_radius: 0.3,
+            max_humans: 20,
+            max_speed: 1.0,
+            max_accel: 2.0,
+            goal_tolerance: 0.3,
+            predict_humans: true,
+            max_human_speed: 5.0,
+        }
+    }
+}
+
+/// Checks `min < value ≤ max` (NaN fails).
+fn check_open_closed(
+    name: &'static str,
+    value: f64,
+    min: f64,
+    max: f64,
+) -> Result<(), ConfigError> {
+    if value > min && value <= max {
+        Ok(())
+    } else {
+        Err(ConfigError::OutOfRange {
+            name,
+            value,
+            min,
+            max,
+        })
+    }
+}
+
+impl NavConfig {
+    /// Checks every field against the range stated in its doc; the first violation is
+    /// returned. Nothing is adjusted.
+    ///
+    /// ```
+    /// use camrl::nav::{ConfigError, NavConfig};
+    /// assert!(NavConfig::default().validate().is_ok());
+    /// let bad = NavConfig { max_speed: -1.0, ..NavConfig::default() };
+    /// assert!(matches!(bad.validate(), Err(ConfigError::OutOfRange { name: "max_speed", .. })));
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let ranges = [
+            ("control_period", self.control_period, 5.0),
+            ("input_timeout", self.input_timeout, 60.0),
+            ("goal_timeout", self.goal_timeout, f64::INFINITY),
+            ("robot_radius", self.robot_radius, 5.0),
+            ("v_pref", self.v_pref, 10.0),
+            ("human_radius", self.human_radius, 5.0),
+            ("max_speed", self.max_speed, 10.0),
+            ("max_accel", self.max_accel, 100.0),
+            ("goal_tolerance", self.goal_tolerance, 10.0),
+            ("max_human_speed", self.max_human_speed, 100.0),
+        ];
+        for (name, value, max) in ranges {
+            check_open_closed(name, value, 0.0, max)?;
+        }
+        if !(1..=1000).contains(&self.max_humans) {
+            return Err(ConfigError::OutOfRange {
+                name: "max_humans",
+                value: self.max_humans as f64,
+                min: 1.0,
+                max: 1000.0,
+            });
+        }
+        Ok(())
+    }
+
+    /// `self` when valid, else the first violation; for `let cfg = raw.validated()?`.
+    pub fn validated(self) -> Result<Self, ConfigError> {
+        self.validate().map(|()| self)
+    }
+
+    /// The largest velocity change allowed per command, m/s (`max_accel · control_period`).
+    pub fn max_velocity_step(&self) -> f64 {
+        self.max_accel * self.control_period
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rejected(cfg: NavConfig) -> &'static str {
+        match cfg.validate() {
+            Err(ConfigError::OutOfRange { name, .. }) => name,
+            Ok(()) => "accepted",
+        }
+    }
+
+    #[test]
+    fn default_is_valid_and_matches_design() {
+        let c = NavConfig::default();
+        assert_eq!(c.validate(), Ok(()));
+        assert_eq!(c.control_period, 0.25);
+        assert_eq!(c.goal_tolerance, c.robot_radius);
+        assert!((c.max_velocity_step() - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn out_of_range_values_are_rejected_not_fixed() {
+        let d = NavConfig::default;
+        assert_eq!(
+            rejected(NavConfig {
+                control_period: 0.0,
+                ..d()
+            }),
+            "control_period"
+        );
+        assert_eq!(
+            rejected(NavConfig {
+                input_timeout: f64::NAN,
+                ..d()
+            }),
+            "input_timeout"
+        );
+        assert_eq!(
+            rejected(NavConfig {
+                max_speed: 11.0,
+                ..d()
+            }),
+            "max_speed"
+        );
+        assert_eq!(
+            rejected(NavConfig {
+                max_accel: -2.0,
+                ..d()
+            }),
+            "max_accel"
+        );
+        assert_eq!(
+            rejected(NavConfig {
+                max_humans: 0,
+                ..d()
+            }),
+            "max_humans"
+        );
+        assert_eq!(
+            rejected(NavConfig {
+                max_humans: 1001,
+                ..d()
+            }),
+            "max_humans"
+        );
+        assert_eq!(
+            rejected(NavConfig {
+                human_radius: f64::INFINITY,
+                ..d()
+            }),
+            "human_radius"
+        );
+        assert_eq!(
+            rejected(NavConfig {
+                goal_timeout: f64::INFINITY,
+                ..d()
+            }),
+            "accepted"
+        );
+        let e = NavConfig {
+            v_pref: 20.0,
+            ..d()
+        }
+        .validate();
+        assert_eq!(
+            e,
+            Err(ConfigError::OutOfRange {
+                name: "v_pref",
+                value: 20.0,
+                min: 0.0,
+                max: 10.0
+            })
+        );
+    }
+}
