@@ -23,6 +23,24 @@
 //!    attention and the planning time.
 //!
 //! Frames: `*_odom` is the odom frame (REP-105, fixed), `*_base` the robot's `base_link`.
+//!
+//! Decisions the design leaves open (defaults are on the [`NavConfig`] fields):
+//! - **Two clocks.** Staleness is the larger of the steady-clock age (since receipt) and the
+//!   stamp age (ROS clock); a stamp more than the timeout ahead is [`NavError::ClockSkew`].
+//! - **Invalid input blocks.** A NaN/∞ or absurd message is rejected on arrival *and* replaces
+//!   the previous one, so the robot stops instead of driving on the last good message until it
+//!   goes stale. One bad track invalidates its batch (dropping it would hide a person).
+//! - **Goal staleness** uses its own `goal_timeout` (default = `input_timeout`, as DESIGN §6
+//!   asks; `inf` for one-shot RViz goals). A reached goal latches until a goal at another
+//!   position, or one stamped earlier (simulator reset), arrives.
+//! - **Acceleration reference**: the last command while commanding; after any stop the
+//!   measured odometry velocity (the base is no longer following the old command). Both the
+//!   policy output and the reference are speed-capped first, so both limits hold exactly.
+//! - **Selection and prediction**: humans are predicted to `now.stamp`, then the
+//!   `max_humans` nearest by surface distance are kept, nearest first; every kept track's own
+//!   stamp must be fresh too.
+//! - **The robot is not predicted**: its state is the odometry as received (fresh within
+//!   `input_timeout`).
 
 mod config;
 mod error;

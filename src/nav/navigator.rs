@@ -167,10 +167,11 @@ impl Navigator {
         checked
     }
 
-    /// Stores the goal, received at steady time `received` (s). A goal at a new position
-    /// starts a new episode (the reached latch is cleared, the policy reset); the same goal
-    /// re-published only refreshes its age. An invalid goal is returned as an error and
-    /// replaces the old one.
+    /// Stores the goal, received at steady time `received` (s). A new goal (new position, or
+    /// stamped earlier than the current one: see [`crate::nav::is_new_goal`]) starts a new
+    /// episode (the reached latch is cleared, the policy reset); the same goal re-published
+    /// only refreshes its age. An invalid goal is returned as an error and replaces the old
+    /// one.
     pub fn set_goal(&mut self, goal: GoalInput, received: f64) -> Result<(), NavError> {
         let checked = check_finite(&[
             ("goal.stamp", goal.stamp),
@@ -184,10 +185,7 @@ impl Navigator {
         };
         match checked {
             Ok(()) => {
-                if is_new_goal(
-                    self.goal.value().map(GoalInput::position_odom),
-                    goal.position_odom(),
-                ) {
+                if is_new_goal(self.goal.value(), &goal) {
                     self.reached = false;
                     self.goal_start = goal.stamp;
                     self.policy.reset();
@@ -635,6 +633,55 @@ mod tests {
                 steady: 50.2
             })
             .is_ok());
+    }
+
+    #[test]
+    fn same_goal_after_the_clock_jumped_back_is_a_new_episode() {
+        let mut nav = ready(Fixed(Ok(vec2(1.0, 0.0))));
+        nav.set_goal(
+            GoalInput {
+                stamp: 1.0,
+                x: 0.1,
+                y: 0.0,
+            },
+            50.0,
+        )
+        .unwrap();
+        assert_eq!(nav.plan(T), Err(NavError::GoalReached));
+        // Simulator reset: clock back to 0, robot back at its start, same goal position.
+        let start = NavTime {
+            stamp: 0.0,
+            steady: 60.0,
+        };
+        let odom = OdomInput {
+            stamp: 0.0,
+            x: -5.0,
+            y: 0.0,
+            yaw: 0.0,
+            vx: 0.0,
+            vy: 0.0,
+            wz: 0.0,
+        };
+        nav.set_odom(odom, 60.0).unwrap();
+        nav.set_humans(
+            HumansInput {
+                stamp: 0.0,
+                humans: vec![],
+            },
+            60.0,
+        )
+        .unwrap();
+        nav.set_goal(
+            GoalInput {
+                stamp: 0.0,
+                x: 0.1,
+                y: 0.0,
+            },
+            60.0,
+        )
+        .unwrap();
+        assert!(!nav.is_goal_reached());
+        assert!(nav.plan(start).is_ok());
     }
 
     #[test]
