@@ -78,8 +78,7 @@ pub fn validate_specs(specs: &[ParamSpec]) -> Result<(), ParamError> {
             if !matches!(spec.kind, ParamKind::Int | ParamKind::Double) {
                 return Err(bad(spec, "range on a non-numeric parameter"));
             }
-            // `!(min <= max)` also catches NaN bounds.
-            if !(min <= max) {
+            if min.is_nan() || max.is_nan() || min > max {
                 return Err(bad(spec, "range min > max"));
             }
             if default.as_f64().is_some_and(|v| !(min..=max).contains(&v)) {

@@ -79,11 +79,14 @@ fn hex_of(bytes: &[u8]) -> String {
 /// `(type name, check)` for every mirrored type.
 macro_rules! checks {
     ($($ty:ty),* $(,)?) => {
-        vec![$((<$ty as RosMessage>::type_name(), check::<$ty> as fn(&Value))),*]
+        vec![$((<$ty as RosMessage>::type_name(), check::<$ty> as Check)),*]
     };
 }
 
-fn all_checks() -> Vec<(String, fn(&Value))> {
+/// A check of one vector file.
+type Check = fn(&Value);
+
+fn all_checks() -> Vec<(String, Check)> {
     checks![
         builtin_interfaces::Time,
         builtin_interfaces::Duration,

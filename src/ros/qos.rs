@@ -1,0 +1,62 @@
+//! QoS presets of camrl's topics (DESIGN §6), as `ros2-client` profiles.
+//!
+//! `ros2-client`'s defaults differ from rclcpp's (its subscriptions are best-effort
+//! depth 1, DESIGN §7 (5)), so every camrl endpoint names one of these explicitly:
+//!
+//! | preset | reliability | history | topics |
+//! |---|---|---|---|
+//! | [`SENSOR_DATA`] | best effort | keep last 5 | `humans`, `people`, `odom` |
+//! | [`COMMAND`] | reliable | keep last 1 | `cmd_vel` |
+//! | [`RELIABLE`] | reliable | keep last 10 | `goal_pose`, `~/markers`, `/diagnostics` |
+//! | [`TF`] | reliable | keep last 100 | `/tf` (tf2's depth) |
+//! | [`CLOCK`] | best effort | keep last 1 | `/clock` (rclcpp's clock QoS) |
+//!
+//! All are volatile. Matching rules to keep in mind: a best-effort subscription matches
+//! a reliable publisher, not the other way round, so the sensor inputs are subscribed
+//! best-effort to accept any publisher; `goal_pose` is reliable as RViz publishes it.
+
+use ros2_client::qos::{History, QosProfile};
+
+/// Best effort, keep last 5: high-rate sensor-like inputs.
+pub const SENSOR_DATA: QosProfile =
+    QosProfile::subscription_default().history(History::KeepLast { depth: 5 });
+
+/// Reliable, keep last 1: velocity commands (only the newest matters).
+pub const COMMAND: QosProfile = QosProfile::publisher_default();
+
+/// Reliable, keep last 10: goals, markers, diagnostics.
+pub const RELIABLE: QosProfile =
+    QosProfile::publisher_default().history(History::KeepLast { depth: 10 });
+
+/// Reliable, keep last 100: `/tf`, as tf2_ros uses.
+pub const TF: QosProfile =
+    QosProfile::publisher_default().history(History::KeepLast { depth: 100 });
+
+/// Best effort, keep last 1: `/clock`.
+pub const CLOCK: QosProfile = QosProfile::subscription_default();
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ros2_client::qos::{Durability, Reliability};
+
+    fn depth(q: &QosProfile) -> Option<usize> {
+        match q.history {
+            History::KeepLast { depth } => Some(depth),
+            History::KeepAll => None,
+        }
+    }
+
+    #[test]
+    fn presets_match_the_design_table() {
+        let reliable = |q: &QosProfile| matches!(q.reliability, Reliability::Reliable { .. });
+        assert!(!reliable(&SENSOR_DATA) && depth(&SENSOR_DATA) == Some(5));
+        assert!(reliable(&COMMAND) && depth(&COMMAND) == Some(1));
+        assert!(reliable(&RELIABLE) && depth(&RELIABLE) == Some(10));
+        assert!(reliable(&TF) && depth(&TF) == Some(100));
+        assert!(!reliable(&CLOCK) && depth(&CLOCK) == Some(1));
+        for q in [SENSOR_DATA, COMMAND, RELIABLE, TF, CLOCK] {
+            assert_eq!(q.durability, Durability::Volatile);
+        }
+    }
+}
