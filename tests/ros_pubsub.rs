@@ -9,7 +9,8 @@ use std::time::Duration;
 
 use camrl::ros::msgs::geometry_msgs::{Twist, Vector3};
 use camrl::ros::{
-    create_publisher, create_subscription, new_node, qos, DdsConfig, NodeIdentity, RosArgs,
+    create_publisher, create_subscription, new_node, qos, DdsConfig, NodeIdentity, ParamSet,
+    RosArgs,
 };
 use ros2_client::NodeOptions;
 
@@ -43,7 +44,14 @@ async fn twist_crosses_two_loopback_participants_on_a_resolved_topic() {
     assert_eq!(talker_ctx.domain_id(), DOMAIN_ID);
 
     let options = || NodeOptions::new().enable_rosout(false);
-    let mut talker = new_node(&talker_ctx, &talker_id, options()).expect("talker");
+    // The talker declares its (here: built-in only) parameters with the table's validator.
+    let params = ParamSet::new(&[]).expect("params");
+    let mut talker =
+        new_node(&talker_ctx, &talker_id, params.declare_on(options())).expect("talker");
+    assert_eq!(
+        talker.get_parameter("use_sim_time"),
+        Some(ros2_client::ParameterValue::Boolean(false))
+    );
     let mut listener = new_node(&listener_ctx, &listener_id, options()).expect("listener");
     let publisher = create_publisher::<Twist>(&mut talker, &topic, &qos::COMMAND).expect("pub");
     let subscription =

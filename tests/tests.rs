@@ -4,6 +4,6 @@
 mod nav_core;
 // Training end to end on a tiny budget: loss, model file, resume.
 mod train_smoke;
-// ROS 2 over DDS: a Twist crosses two loopback-only participants on a resolved topic (5 s timeout).
+// ROS 2 over loopback DDS: Twist round trips camrl -> camrl and Cyclone DDS -> camrl on resolved topics (5 s timeouts).
 #[cfg(feature = "ros")]
 mod ros_pubsub;

@@ -52,8 +52,8 @@ pub use names::{
     validate_topic_name, NameError, NameKind, NameResolver, NodeIdentity, RemapRule, TopicName,
 };
 pub use params::{
-    markdown_table, validate_specs, validator as param_validator, DefaultValue, ParamError,
-    ParamKind, ParamSet, ParamSource, ParamSpec, ParamValue, USE_SIM_TIME,
+    markdown_table, validate_specs, DefaultValue, ParamError, ParamKind, ParamSet, ParamSource,
+    ParamSpec, ParamValidator, ParamValue, USE_SIM_TIME,
 };
 pub use participant::{
     create_publisher, create_subscription, new_node, DdsConfig, DiscoveryRange, ParticipantError,

@@ -3,7 +3,7 @@
 //!
 //! One table per node (the node author writes it) drives everything: the values and
 //! their checks here, the declarations on `ros2_client::NodeOptions`
-//! ([`ParamSet::declare_on`]), the `ros2 param set` validator ([`validator`]) and the
+//! ([`ParamSet::declare_on`]), the `ros2 param set` validator ([`ParamSet::validator`]) and the
 //! README table ([`markdown_table`]).
 //!
 //! How a [`ParamSet`] is built ([`ParamSet::load`]), as rclcpp does it:
@@ -28,6 +28,10 @@ use std::path::{Path, PathBuf};
 
 use super::param_file::{node_key_matches, parse_sections, yaml_kind, Section};
 pub use super::param_value::{DefaultValue, ParamError, ParamKind, ParamSource, ParamValue};
+
+/// The validator closure `ros2_client::NodeOptions::parameter_validator` takes.
+pub type ParamValidator =
+    Box<dyn Fn(&str, &ros2_client::ParameterValue) -> Result<(), String> + Send + Sync>;
 
 /// One row of a node's parameter table.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -350,32 +354,38 @@ impl ParamSet {
     }
 
     /// Declares every parameter with its current value on `options`, and installs
-    /// [`validator`] so that `ros2 param set` gets the same checks.
+    /// [`ParamSet::validator`] so that `ros2 param set` gets the same checks.
     pub fn declare_on(&self, options: ros2_client::NodeOptions) -> ros2_client::NodeOptions {
         let options = self.iter().fold(options, |o, (name, value)| {
             o.declare_parameter(name, value.into())
         });
-        options.parameter_validator(validator(&self.specs))
+        options.parameter_validator(self.validator())
     }
-}
 
-/// A `ros2-client` parameter validator for a table: refuses unknown names, static
-/// parameters (except setting them to their current kind at declaration, which
-/// `ros2-client` also validates) and type or range errors.
-#[allow(clippy::type_complexity)]
-pub fn validator(
-    specs: &[ParamSpec],
-) -> Box<dyn Fn(&str, &ros2_client::ParameterValue) -> Result<(), String> + Send + Sync> {
-    let specs = specs.to_vec();
-    Box::new(move |name, value| {
-        let spec = specs
-            .iter()
-            .find(|s| s.name == name)
-            .ok_or_else(|| format!("unknown parameter {name:?}"))?;
-        let value = ParamValue::try_from(value).map_err(|e| e.to_string())?;
-        check_value(spec, value, &ParamSource::Update).map_err(|e| e.to_string())?;
-        Ok(())
-    })
+    /// A `ros2-client` parameter validator (what `ros2 param set` goes through): refuses
+    /// unknown names, type and range errors, and any change of a static parameter (its
+    /// current value is accepted, which is what `ros2-client` checks at declaration).
+    pub fn validator(&self) -> ParamValidator {
+        let specs = self.specs.clone();
+        let current = self.values.clone();
+        Box::new(move |name, value| {
+            let spec = specs
+                .iter()
+                .find(|s| s.name == name)
+                .ok_or_else(|| format!("unknown parameter {name:?}"))?;
+            let value = ParamValue::try_from(value).map_err(|e| e.to_string())?;
+            let value =
+                check_value(spec, value, &ParamSource::Update).map_err(|e| e.to_string())?;
+            let unchanged = current.get(spec.name).is_some_and(|(v, _)| *v == value);
+            if !spec.dynamic && !unchanged {
+                return Err(ParamError::NotDynamic {
+                    name: name.to_string(),
+                }
+                .to_string());
+            }
+            Ok(())
+        })
+    }
 }
 
 /// The README table of a parameter table: `| Parameter | Type | Default | Range |
@@ -651,13 +661,17 @@ mod tests {
     #[test]
     fn the_ros2_client_validator_applies_the_table() {
         use ros2_client::ParameterValue as P;
-        let v = validator(SPECS);
+        let set = ParamSet::new(SPECS).expect("set");
+        let v = set.validator();
         assert!(v("max_speed", &P::Double(1.5)).is_ok());
         assert!(v("max_speed", &P::Integer(1)).is_ok());
         assert!(v("max_speed", &P::Double(9.0)).is_err());
         assert!(v("max_speed", &P::String("x".into())).is_err());
         assert!(v("nope", &P::Boolean(true)).is_err());
-        let set = ParamSet::new(SPECS).expect("set");
+        // Static: the declared value passes, a change does not.
+        assert!(v("max_humans", &P::Integer(10)).is_ok());
+        let err = v("max_humans", &P::Integer(11)).expect_err("static");
+        assert!(err.contains("static"), "{err}");
         let _options = set.declare_on(ros2_client::NodeOptions::new());
     }
 
