@@ -34,6 +34,12 @@
 //!
 //! All scratch (half-planes, neighbour list, projected half-planes) lives in [`OrcaSolver`]
 //! and is reused, so a call allocates nothing once the buffers have grown.
+//!
+//! NOTE: as in RVO2, an *exactly* symmetric encounter deadlocks: when the relative velocity is
+//! collinear with the relative position, the nearest boundary of `VO^τ` is the cut-off arc,
+//! whose half-plane has no sideways component, so the pair slows to a stop face to face (an
+//! evenly spaced circle of agents jams in a ring the same way). RVO2's examples perturb the
+//! preferred velocities by ≤ 1e-4 m/s to avoid this; CrowdNav's scenarios add start noise.
 
 use super::agent::{AgentState, ObservableState};
 use crate::geometry::Vec2;
