@@ -180,6 +180,16 @@ impl DdsConfig {
 
     /// A `ros2-client` context on [`DdsConfig::participant`].
     pub fn context(&self) -> Result<Context, ParticipantError> {
+        log::info!(
+            "DDS domain {}, discovery {:?}{}",
+            self.domain_id,
+            self.discovery_range,
+            if self.is_loopback_only() {
+                " (bound to 127.0.0.1)"
+            } else {
+                " (all interfaces)"
+            }
+        );
         Context::from_domain_participant(self.participant()?)
             .map_err(|e| create_error("context", e))
     }
