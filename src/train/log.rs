@@ -65,8 +65,10 @@ impl CsvLog {
             f(row.mean_time),
             row.elapsed_s
         );
+        // Flushed per row: a background run's progress is visible in the file as it happens.
         self.writer
             .write_line(&line)
+            .and_then(|()| self.writer.flush())
             .map_err(|e| TrainError::Log { path: self.path.display().to_string(), reason: e.to_string() })
     }
 

@@ -132,6 +132,7 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             first_last.1 = loss;
             csv.write(&LogRow { phase: "il_epoch".into(), episode: epoch, loss: Some(loss), elapsed_s: elapsed(&started), ..Default::default() })?;
             bar.set_message(format!("loss {loss:.5}"));
+            log::info!("imitation epoch {}/{}: loss {loss:.5}", epoch + 1, cfg.imitation.epochs);
             bar.inc(1);
         }
         bar.finish_and_clear();
@@ -211,6 +212,9 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
         })?;
         let sr = recent.iter().filter(|o| **o == Outcome::Success).count() as f64 / recent.len() as f64;
         bar.set_message(format!("ε {eps:.2} SR(100) {sr:.2} loss {loss:.4}"));
+        if progress.rl_episodes_done % 50 == 0 {
+            log::info!("RL episode {}: ε {eps:.2}, success rate of the last 100 {sr:.2}, loss {loss:.5}", progress.rl_episodes_done);
+        }
         bar.inc(1);
         // eval
         if progress.rl_episodes_done % cfg.rl.validation_interval == 0 || progress.rl_episodes_done == cfg.rl.episodes {
