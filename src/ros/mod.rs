@@ -33,6 +33,7 @@
 //! ```
 
 mod clock;
+pub mod convert;
 pub mod msgs;
 mod names;
 mod param_file;
