@@ -247,7 +247,55 @@ impl SimConfig {
             }
             _ => {}
         }
-        Ok(())
+        let o = &self.orca;
+        for (name, value) in [
+            ("orca.neighbor_dist", o.neighbor_dist),
+            ("orca.time_horizon", o.time_horizon),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(OutOfRange { name, value, min: 0.0, max: f64::INFINITY });
+            }
+        }
+        for (name, value) in [("orca.safety_space", o.safety_space), ("orca.radius_padding", o.radius_padding)] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(OutOfRange { name, value, min: 0.0, max: f64::INFINITY });
+            }
+        }
+        self.social_force.validate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate_and_bad_values_are_named() {
+        assert!(SimConfig::preset(Preset::Paper).validate().is_ok());
+        assert!(SimConfig::preset(Preset::CrowdNav).validate().is_ok());
+        let mut c = SimConfig::default();
+        c.time_step = 0.0;
+        assert!(c.validate().unwrap_err().to_string().contains("time_step"));
+        let mut c = SimConfig::default();
+        c.orca.time_horizon = f64::NAN;
+        assert!(c.validate().unwrap_err().to_string().contains("orca.time_horizon"));
+        let mut c = SimConfig::default();
+        c.social_force.relaxation_time = -1.0;
+        assert!(c.validate().unwrap_err().to_string().contains("relaxation_time"));
+        let mut c = SimConfig::default();
+        c.human_v_pref = SpeedDistribution::Uniform { min: 2.0, max: 1.0 };
+        assert!(c.validate().is_err());
+    }
+
+    #[test]
+    fn preset_names_parse_and_print() {
+        for p in [Preset::Paper, Preset::CrowdNav] {
+            assert_eq!(p.to_string().parse::<Preset>().unwrap(), p);
+        }
+        for k in [ScenarioKind::Circle, ScenarioKind::Square] {
+            assert_eq!(k.to_string().parse::<ScenarioKind>().unwrap(), k);
+        }
+        assert!("hexagon".parse::<ScenarioKind>().is_err());
     }
 }
 

@@ -173,3 +173,95 @@ impl Simulator {
         quarantined
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::vec2;
+    use crate::sim::{Preset, SimConfig};
+
+    fn agent(p: Vec2, goal: Vec2, v_pref: f64) -> AgentState {
+        AgentState { position: p, velocity: Vec2::zeros(), radius: 0.3, goal, v_pref, heading: 0.0 }
+    }
+
+    /// A Social Force human with a far goal straight through the robot moves at up to 1.3·v_pref.
+    fn crossing_world(human_start: Vec2, human_goal: Vec2, v_pref: f64) -> World {
+        let robot = agent(vec2(0.0, 0.0), vec2(0.0, 10.0), 1.0);
+        let mut h = agent(human_start, human_goal, v_pref);
+        h.velocity = (human_goal - human_start).normalize() * v_pref;
+        World::new(robot, vec![Human { state: h, policy: HumanPolicyKind::SocialForce }])
+    }
+
+    #[test]
+    fn swept_check_catches_a_pass_through_that_end_positions_miss() {
+        let cfg = SimConfig::default();
+        // A 3 m/s human crossing 0.5 m beside a stopped robot (sum of radii 0.6 m) starts 0.61 m
+        // and ends 0.64 m from it: the end positions are clear, but it passed within 0.5 m.
+        let mut world = crossing_world(vec2(-0.35, 0.5), vec2(20.0, 0.5), 3.0);
+        let r = Simulator::new().step(&mut world, &cfg, Vec2::zeros()).unwrap();
+        let end_gap = (world.humans[0].state.position - world.robot.position).norm() - 0.6;
+        assert!(end_gap > 0.0, "the end positions overlap ({end_gap}); the case no longer tests the sweep");
+        assert!(matches!(r.event, StepEvent::Collision { human: AgentId(0) }), "{:?}", r.event);
+        assert_eq!(r.reward, -0.1);
+        assert!(r.min_distance <= 0.0);
+    }
+
+    #[test]
+    fn goal_discomfort_and_timeout_events() {
+        let cfg = SimConfig::default();
+        // Goal: robot 0.2 m from its goal moving onto it.
+        let mut w = World::new(agent(vec2(0.0, 0.0), vec2(0.0, 0.2), 1.0), vec![]);
+        let r = Simulator::new().step(&mut w, &cfg, vec2(0.0, 0.8)).unwrap();
+        assert_eq!(r.event, StepEvent::ReachedGoal);
+        assert_eq!(r.reward, 1.0);
+        assert_eq!(r.min_distance, f64::INFINITY);
+        // Discomfort: a static human 0.7 m away (surface gap 0.1 m).
+        let human = Human { state: agent(vec2(0.7, 0.0), vec2(0.7, 0.0), 1.0), policy: HumanPolicyKind::SocialForce };
+        let mut w = World::new(agent(vec2(0.0, 0.0), vec2(0.0, 10.0), 1.0), vec![human]);
+        let r = Simulator::new().step(&mut w, &cfg, Vec2::zeros()).unwrap();
+        assert_eq!(r.event, StepEvent::Running { discomfort: true });
+        assert!((r.reward - (-0.1 + 0.05)).abs() < 1e-9, "{}", r.reward);
+        // Timeout: the step that reaches the limit.
+        let mut w = World::new(agent(vec2(0.0, 0.0), vec2(0.0, 10.0), 1.0), vec![]);
+        w.time = cfg.time_limit - cfg.time_step;
+        let r = Simulator::new().step(&mut w, &cfg, Vec2::zeros()).unwrap();
+        assert_eq!(r.event, StepEvent::Timeout);
+        assert_eq!(r.event.outcome().map(|o| o.is_terminal()), Some(false));
+    }
+
+    #[test]
+    fn crowdnav_times_out_one_second_early_and_first() {
+        let cfg = SimConfig::preset(Preset::CrowdNav);
+        let mut w = World::new(agent(vec2(0.0, 0.0), vec2(0.0, 0.2), 1.0), vec![]);
+        w.time = cfg.time_limit - 1.0 - cfg.time_step;
+        // Would reach the goal, but CrowdNav checks the clock first.
+        let r = Simulator::new().step(&mut w, &cfg, vec2(0.0, 0.8)).unwrap();
+        assert_eq!(r.event, StepEvent::Timeout);
+        assert_eq!(r.reward, 0.0);
+    }
+
+    #[test]
+    fn non_finite_action_is_an_error_and_moves_nothing() {
+        let cfg = SimConfig::default();
+        let mut w = World::new(agent(vec2(0.0, 0.0), vec2(0.0, 10.0), 1.0), vec![]);
+        let before = w.clone();
+        assert!(Simulator::new().step(&mut w, &cfg, vec2(f64::NAN, 0.0)).is_err());
+        assert_eq!(w, before);
+    }
+
+    #[test]
+    fn same_seed_gives_a_byte_identical_episode_trace() {
+        let cfg = SimConfig::default();
+        let trace = || {
+            let mut w = crate::sim::scenario::generate(crate::sim::ScenarioKind::Circle, &cfg, 10, 1000);
+            let mut sim = Simulator::new();
+            let mut out = Vec::new();
+            for _ in 0..60 {
+                let r = sim.step(&mut w, &cfg, vec2(0.0, 1.0)).unwrap();
+                out.push(serde_json::to_string(&(&w, r)).unwrap());
+            }
+            out.join("\n")
+        };
+        assert_eq!(trace(), trace());
+    }
+}
