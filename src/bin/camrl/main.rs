@@ -5,8 +5,12 @@
 
 mod bench;
 mod common;
+mod compare_cmd;
 mod eval_cmd;
 mod plot_cmd;
+#[cfg(feature = "ros")]
+mod replay_cmd;
+mod reproduce_cmd;
 mod sim_cmd;
 mod train_cmd;
 
@@ -30,19 +34,38 @@ enum Command {
     Train(train_cmd::TrainArgs),
     /// Draw the learning curves of a training run.
     Plot(plot_cmd::PlotArgs),
+    /// Compare evaluation reports: metrics table and Wilcoxon signed-rank tests of the first against each other.
+    Compare(compare_cmd::CompareArgs),
+    /// Run the paper's evaluation matrix (Tables 3-5, Fig. 5) with the trained models of a folder.
+    Reproduce(reproduce_cmd::ReproduceArgs),
     /// Measure the simulator (and, where built, the policy) throughput.
     Bench(bench::BenchArgs),
+    /// Record one simulated episode as a rosbag2 (MCAP) bag, as camrl_crowd_sim publishes it.
+    #[cfg(feature = "ros")]
+    RecordSim(replay_cmd::RecordSimArgs),
+    /// Replay a bag through the navigation core with a policy and compare with its cmd_vel.
+    #[cfg(feature = "ros")]
+    Replay(replay_cmd::ReplayArgs),
 }
 
 fn main() {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info")).init();
     let cli = Cli::parse();
+    // Parallelism is ours (one episode or one learner per core); libtorch's own intra-op
+    // threads would oversubscribe the cores and spin.
+    tch::set_num_threads(1);
     let result = match cli.command {
         Command::Eval(a) => eval_cmd::run(a),
         Command::Sim(a) => sim_cmd::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Train(a) => train_cmd::run(a),
         Command::Plot(a) => plot_cmd::run(a),
+        #[cfg(feature = "ros")]
+        Command::RecordSim(a) => replay_cmd::run_record(a),
+        #[cfg(feature = "ros")]
+        Command::Replay(a) => replay_cmd::run_replay(a),
+        Command::Compare(a) => compare_cmd::run(a),
+        Command::Reproduce(a) => reproduce_cmd::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
