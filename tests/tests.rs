@@ -7,3 +7,6 @@ mod train_smoke;
 // ROS 2 over loopback DDS: Twist round trips camrl -> camrl and Cyclone DDS -> camrl on resolved topics (5 s timeouts).
 #[cfg(feature = "ros")]
 mod ros_pubsub;
+// rosbag2 MCAP bags: record a simulated episode, read it back against the simulation, replay it through the navigator (ORCA reproduces its commands), damaged files, rosbags cross-check.
+#[cfg(feature = "ros")]
+mod bag_replay;

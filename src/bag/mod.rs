@@ -1,1 +1,250 @@
-//! Layer `bag` (being written).
+//! Layer `bag`: rosbag2 (Jazzy, MCAP storage) bags — writing, reading, recording a
+//! simulated episode, and replaying a bag offline through the same [`crate::nav::Navigator`]
+//! the `camrl_nav` node runs (DESIGN §1, §7).
+//!
+//! Owns: the bag directory format (`<name>_0.mcap` + `metadata.yaml`, [`BagMetadata`]), the
+//! MCAP writer and reader, decoding by schema name ([`BagMessage`]), the recorder and the
+//! replay summary. Does not own: message mirrors and CDR ([`crate::ros::msgs`]), message ↔
+//! `nav` conversions ([`crate::ros::convert`]), the navigator, the simulator or policies.
+//!
+//! Data flow:
+//! 1. [`record_episode`] runs one simulated episode ([`crate::sim::run_episode`]) and writes
+//!    what `camrl_crowd_sim` publishes each step (`/clock`, `/tf`, `odom`, `humans`,
+//!    `goal_pose`) and the policy's `cmd_vel`, stamped with simulated time, via
+//!    [`BagWriter`];
+//! 2. [`BagReader`] opens a bag (ours or one from `ros2 bag record`), checks every record,
+//!    and hands out messages in log-time order ([`MessageView`]), decoded on demand;
+//! 3. [`replay`] feeds the input topics to a [`crate::nav::Navigator`] (log time = steady
+//!    clock, `/clock` or log time = ROS clock), ticks every `control_period` and compares the
+//!    commands with the recorded `cmd_vel` ([`ReplaySummary`]).
+//!
+//! ```
+//! use camrl::bag::{record_episode, replay, BagReader, RecordConfig, ReplayConfig};
+//! use camrl::nav::{NavConfig, Navigator};
+//! use camrl::sim::{scenario, OrcaRobot, ScenarioKind, SimConfig};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let dir = std::env::temp_dir().join(format!("camrl_doc_record_{}", std::process::id()));
+//! # let _ = std::fs::remove_dir_all(&dir);
+//! let cfg = SimConfig::default();
+//! let mut world = scenario::generate(ScenarioKind::Circle, &cfg, 2, 1000);
+//! let mut orca = OrcaRobot::new(cfg.orca);
+//! let rec = record_episode(&dir, &mut world, &cfg, &mut orca, 0, 1000, &RecordConfig::default())?;
+//! let bag = BagReader::open(&dir)?;
+//! let nav_cfg = NavConfig { max_accel: 100.0, ..NavConfig::default() };
+//! let mut nav = Navigator::new(nav_cfg, Box::new(OrcaRobot::new(cfg.orca)))?;
+//! let summary = replay(&bag, &mut nav, &ReplayConfig::default())?;
+//! assert_eq!(summary.compared, rec.episode.steps);
+//! assert!(summary.max_delta.unwrap() < 1e-6);
+//! # std::fs::remove_dir_all(&dir)?;
+//! # Ok(()) }
+//! ```
+
+mod decode;
+mod metadata;
+mod reader;
+mod record;
+mod replay;
+mod writer;
+
+use std::fmt;
+use std::path::PathBuf;
+
+pub use decode::{known_types, BagMessage};
+pub use metadata::{
+    qos_yaml, BagMetadata, FileInformation, Nanoseconds, NanosecondsSinceEpoch, QosDict, QosTime,
+    TopicMetadata, TopicWithMessageCount, METADATA_FILE, METADATA_VERSION,
+};
+pub use reader::{BagReader, MessageView, ReadOptions, TopicInfo, Truncation};
+pub use record::{record_episode, RecordConfig, RecordSummary, SimTopics};
+pub use replay::{replay, ReplayClock, ReplayConfig, ReplaySummary, ReplayTick, ReplayTopics};
+pub use writer::{BagWriter, ChunkCompression, TopicHandle, WriterOptions};
+
+/// Where a message is stored in a bag.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MessageLocation {
+    /// The storage file.
+    pub file: PathBuf,
+    /// Byte offset of the message record, or of the chunk that holds it.
+    pub offset: u64,
+    /// Index of the record inside its chunk, when chunked.
+    pub chunk_record: Option<usize>,
+}
+
+impl fmt::Display for MessageLocation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} byte {}", self.file.display(), self.offset)?;
+        if let Some(i) = self.chunk_record {
+            write!(f, " (record {i} of the chunk)")?;
+        }
+        Ok(())
+    }
+}
+
+/// Failures of the bag layer. Every variant names the file, topic or offset involved.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BagError {
+    /// A file system operation failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The bag directory exists already (rosbag2 never writes into an existing one).
+    #[error("{}: already exists; choose another name or remove it", path.display())]
+    AlreadyExists {
+        /// The directory.
+        path: PathBuf,
+    },
+    /// The MCAP writer failed.
+    #[error("{}: cannot write: {reason}", path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        reason: String,
+    },
+    /// A topic name is not a valid fully qualified ROS name.
+    #[error("bad topic name `{topic}`: {reason}")]
+    BadTopicName {
+        /// The name.
+        topic: String,
+        /// Why.
+        reason: String,
+    },
+    /// The topic was added to the writer twice.
+    #[error("topic {topic} was added twice")]
+    DuplicateTopic {
+        /// The topic.
+        topic: String,
+    },
+    /// A [`TopicHandle`] from another writer.
+    #[error("topic handle {index} does not belong to this writer")]
+    UnknownHandle {
+        /// The handle's index.
+        index: usize,
+    },
+    /// A message of another type than the topic's.
+    #[error("topic {topic} has type `{actual}`, not `{expected}`")]
+    TypeMismatch {
+        /// The topic.
+        topic: String,
+        /// The type asked for.
+        expected: String,
+        /// The topic's type.
+        actual: String,
+    },
+    /// A message could not be encoded.
+    #[error("topic {topic}: {source}")]
+    Encode {
+        /// The topic.
+        topic: String,
+        /// The codec's error.
+        source: crate::ros::MsgError,
+    },
+    /// Not an MCAP file (bad magic bytes).
+    #[error("{}: not an MCAP file", path.display())]
+    NotMcap {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A directory with neither `metadata.yaml` nor `.mcap` files.
+    #[error("{}: not a bag (no metadata.yaml, no .mcap file)", path.display())]
+    NotABag {
+        /// The directory.
+        path: PathBuf,
+    },
+    /// The file ends inside a record, or without footer (a recording that was killed).
+    #[error(
+        "{}: truncated at byte {offset}: the {what} needs {needed} bytes, {available} left",
+        path.display()
+    )]
+    Truncated {
+        /// The file.
+        path: PathBuf,
+        /// Offset of the incomplete record, bytes.
+        offset: u64,
+        /// What is incomplete.
+        what: String,
+        /// Bytes it needs.
+        needed: u64,
+        /// Bytes left in the file.
+        available: u64,
+    },
+    /// A record is malformed (bad chunk CRC, unknown channel, undecodable record…).
+    #[error("{}: corrupt record at byte {offset}: {reason}", path.display())]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// Offset of the record, bytes.
+        offset: u64,
+        /// What is wrong.
+        reason: String,
+    },
+    /// `metadata.yaml` does not parse.
+    #[error("{}: bad rosbag2 metadata: {reason}", path.display())]
+    Metadata {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message.
+        reason: String,
+    },
+    /// A bag feature camrl does not read (sqlite3 storage, rosbag2 file compression…).
+    #[error("{}: unsupported {what}", path.display())]
+    Unsupported {
+        /// The file.
+        path: PathBuf,
+        /// What.
+        what: String,
+    },
+    /// The bag has no such topic.
+    #[error("{}: no topic {topic}", path.display())]
+    MissingTopic {
+        /// The topic.
+        topic: String,
+        /// The bag.
+        path: PathBuf,
+    },
+    /// A topic's type has no message mirror in camrl.
+    #[error("topic {topic}: no message mirror for type `{type_name}`")]
+    UnknownType {
+        /// The topic.
+        topic: String,
+        /// Its type.
+        type_name: String,
+    },
+    /// A topic's message encoding is not CDR.
+    #[error("topic {topic}: message encoding `{encoding}` is not cdr")]
+    Encoding {
+        /// The topic.
+        topic: String,
+        /// Its encoding.
+        encoding: String,
+    },
+    /// A message's CDR bytes do not decode as its type.
+    #[error("topic {topic}: bad message at {location} (log time {log_time} ns): {source}")]
+    Decode {
+        /// The topic.
+        topic: String,
+        /// Where the message is.
+        location: MessageLocation,
+        /// Its log time, ns.
+        log_time: u64,
+        /// The codec's error.
+        source: crate::ros::MsgError,
+    },
+    /// A time that cannot be a bag timestamp (negative or non-finite), s.
+    #[error("time {time} s cannot be a bag timestamp (must be finite and ≥ 0)")]
+    BadTime {
+        /// The time, s.
+        time: f64,
+    },
+    /// The navigator configuration is invalid.
+    #[error(transparent)]
+    Nav(#[from] crate::nav::ConfigError),
+    /// The simulated episode failed.
+    #[error("simulation failed: {0}")]
+    Sim(String),
+}

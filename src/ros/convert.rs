@@ -31,7 +31,7 @@ use crate::geometry::Vec2;
 use crate::nav::{
     base_to_odom, odom_to_base, Command, GoalInput, HumanTrack, HumansInput, OdomInput,
 };
-use crate::sim::{AgentState, Human};
+use crate::sim::{AgentState, ObservableState};
 
 /// The fixed frame of odometry, humans and goals (REP-105), default `odom`.
 pub const ODOM_FRAME: &str = "odom";
@@ -191,9 +191,10 @@ pub fn twist_velocity_odom(msg: &Twist, yaw: f64) -> Vec2 {
     base_to_odom(Vec2::new(msg.linear.x, msg.linear.y), yaw)
 }
 
-/// `camrl_msgs/TrackedHumanArray` of simulated humans at `stamp` (s) in `frame_id`: track id
-/// = index in the world, radius and velocity as simulated, confidence 1, never occluded.
-pub fn humans_msg(humans: &[Human], stamp: f64, frame_id: &str) -> TrackedHumanArray {
+/// `camrl_msgs/TrackedHumanArray` of simulated humans (as observed:
+/// [`crate::sim::World::observed_humans`]) at `stamp` (s) in `frame_id`: track id = index in
+/// the world, radius and velocity as simulated, confidence 1, never occluded.
+pub fn humans_msg(humans: &[ObservableState], stamp: f64, frame_id: &str) -> TrackedHumanArray {
     TrackedHumanArray {
         header: Header::new(time_from_secs(stamp), frame_id),
         humans: humans
@@ -201,9 +202,9 @@ pub fn humans_msg(humans: &[Human], stamp: f64, frame_id: &str) -> TrackedHumanA
             .enumerate()
             .map(|(i, h)| TrackedHuman {
                 id: i as u64,
-                position: Point::new(h.state.position.x, h.state.position.y, 0.0),
-                velocity: Vector3::new(h.state.velocity.x, h.state.velocity.y, 0.0),
-                radius: h.state.radius as f32,
+                position: Point::new(h.position.x, h.position.y, 0.0),
+                velocity: Vector3::new(h.velocity.x, h.velocity.y, 0.0),
+                radius: h.radius as f32,
                 confidence: 1.0,
                 is_occluded: false,
             })
@@ -284,7 +285,6 @@ pub fn clock_msg(stamp: f64) -> Clock {
 mod tests {
     use super::*;
     use crate::geometry::vec2;
-    use crate::sim::HumanPolicyKind;
 
     fn robot() -> AgentState {
         AgentState {
@@ -325,13 +325,10 @@ mod tests {
 
     #[test]
     fn humans_round_trip_with_unknown_radius() {
-        let h = Human {
-            state: AgentState {
-                position: vec2(2.0, 3.0),
-                velocity: vec2(-1.0, 0.5),
-                ..robot()
-            },
-            policy: HumanPolicyKind::Orca,
+        let h = ObservableState {
+            position: vec2(2.0, 3.0),
+            velocity: vec2(-1.0, 0.5),
+            radius: 0.3,
         };
         let mut msg = humans_msg(&[h, h], 1.0, ODOM_FRAME);
         msg.humans[1].radius = 0.0;

@@ -1,0 +1,665 @@
+//! [`BagReader`]: reads rosbag2 MCAP bags (camrl's and `ros2 bag record`'s) and hands out
+//! their messages in log-time order, decoded into the typed mirrors by schema name.
+//!
+//! How a bag is opened ([`BagReader::open_with`]):
+//! 1. a directory with `metadata.yaml` → its `relative_file_paths` (storage `mcap`, no
+//!    rosbag2-level compression); a directory without → every `*.mcap` in it, by name; a
+//!    file → that file;
+//! 2. each file is walked record by record from its start (the summary section is not
+//!    needed, so bags without one still read): every record's bounds are checked against the
+//!    file length before it is parsed (a truncated file is a [`BagError::Truncated`] naming
+//!    the offset), chunks are decompressed and CRC-checked by the `mcap` crate, schemas and
+//!    channels are linked, messages stored with their location;
+//! 3. the messages of all files are sorted by log time (stable: equal times keep file order).
+//!
+//! Robustness: nothing in a corrupt file can panic the caller. Bounds are checked first, an
+//! implausible chunk size is rejected before anything is allocated for it, and a panic
+//! inside the third-party parser is caught and reported as [`BagError::Corrupt`].
+//!
+//! Performance note: files are read whole into memory and messages kept decoded-lazily as
+//! bytes (about twice the file size); fine for the minutes-long bags of this project.
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+use super::decode::BagMessage;
+use super::metadata::{BagMetadata, METADATA_FILE};
+use super::{BagError, MessageLocation};
+use crate::ros::{from_cdr, RosMessage};
+
+/// MCAP magic bytes (start and end of a file).
+const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+/// Largest decompressed chunk accepted, bytes (a larger size field is corruption).
+const MAX_CHUNK: u64 = 1 << 30;
+
+/// How strictly a bag is read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ReadOptions {
+    /// Keep the messages before the damage when a file is truncated (a recording that was
+    /// killed), instead of failing (default: `false`). Other corruption always fails.
+    pub allow_truncated: bool,
+}
+
+/// A topic of a bag.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TopicInfo {
+    /// Fully qualified name.
+    pub name: String,
+    /// ROS type (`pkg/msg/Type`, the schema name; empty without schema).
+    pub type_name: String,
+    /// Message encoding (`cdr`).
+    pub encoding: String,
+    /// Messages read.
+    pub message_count: u64,
+    /// The channel's `offered_qos_profiles` YAML.
+    pub offered_qos_profiles: String,
+    /// The channel's `topic_type_hash` (RIHS01), empty when absent.
+    pub type_hash: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct ChannelInfo {
+    topic: String,
+    type_name: String,
+    encoding: String,
+    metadata: BTreeMap<String, String>,
+}
+
+#[derive(Debug)]
+struct StoredMessage {
+    channel: usize,
+    file: usize,
+    offset: u64,
+    chunk_record: Option<usize>,
+    sequence: u32,
+    log_time: u64,
+    publish_time: u64,
+    data: Vec<u8>,
+}
+
+/// Where and why a truncated file stopped being read ([`ReadOptions::allow_truncated`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Truncation {
+    /// The file.
+    pub file: PathBuf,
+    /// The offset of the incomplete record, bytes.
+    pub offset: u64,
+}
+
+/// An opened bag: topics, metadata and every message, in log-time order.
+#[derive(Debug)]
+pub struct BagReader {
+    path: PathBuf,
+    metadata: Option<BagMetadata>,
+    files: Vec<PathBuf>,
+    channels: Vec<ChannelInfo>,
+    messages: Vec<StoredMessage>,
+    truncations: Vec<Truncation>,
+}
+
+/// One message of a [`BagReader`], not yet decoded.
+#[derive(Debug, Clone, Copy)]
+pub struct MessageView<'a> {
+    reader: &'a BagReader,
+    msg: &'a StoredMessage,
+}
+
+impl<'a> MessageView<'a> {
+    fn channel(&self) -> &'a ChannelInfo {
+        // INVARIANT: `channel` indexes `reader.channels` (both built together by the scan).
+        &self.reader.channels[self.msg.channel]
+    }
+
+    /// The topic.
+    pub fn topic(&self) -> &'a str {
+        &self.channel().topic
+    }
+
+    /// The ROS type (schema name).
+    pub fn type_name(&self) -> &'a str {
+        &self.channel().type_name
+    }
+
+    /// Log (receive) time, ns.
+    pub fn log_time(&self) -> u64 {
+        self.msg.log_time
+    }
+
+    /// Log time, s.
+    pub fn log_time_secs(&self) -> f64 {
+        self.msg.log_time as f64 * 1e-9
+    }
+
+    /// Publish time, ns.
+    pub fn publish_time(&self) -> u64 {
+        self.msg.publish_time
+    }
+
+    /// The channel's sequence number of the message.
+    pub fn sequence(&self) -> u32 {
+        self.msg.sequence
+    }
+
+    /// The serialized message (CDR with its encapsulation header).
+    pub fn data(&self) -> &'a [u8] {
+        &self.msg.data
+    }
+
+    /// Where the message is stored.
+    pub fn location(&self) -> MessageLocation {
+        MessageLocation {
+            file: self
+                .reader
+                .files
+                .get(self.msg.file)
+                .cloned()
+                .unwrap_or_default(),
+            offset: self.msg.offset,
+            chunk_record: self.msg.chunk_record,
+        }
+    }
+
+    fn check_cdr(&self) -> Result<(), BagError> {
+        let encoding = &self.channel().encoding;
+        if encoding == "cdr" {
+            Ok(())
+        } else {
+            Err(BagError::Encoding {
+                topic: self.topic().to_string(),
+                encoding: encoding.clone(),
+            })
+        }
+    }
+
+    fn decode_error(&self, source: crate::ros::MsgError) -> BagError {
+        BagError::Decode {
+            topic: self.topic().to_string(),
+            location: self.location(),
+            log_time: self.log_time(),
+            source,
+        }
+    }
+
+    /// Decodes the message by its schema name into a [`BagMessage`].
+    pub fn decode(&self) -> Result<BagMessage, BagError> {
+        self.check_cdr()?;
+        match BagMessage::decode(self.type_name(), self.data()) {
+            Some(result) => result.map_err(|e| self.decode_error(e)),
+            None => Err(BagError::UnknownType {
+                topic: self.topic().to_string(),
+                type_name: self.type_name().to_string(),
+            }),
+        }
+    }
+
+    /// Decodes the message as `T`, which must be the channel's type.
+    pub fn decode_as<T: RosMessage>(&self) -> Result<T, BagError> {
+        self.check_cdr()?;
+        if self.type_name() != T::type_name() {
+            return Err(BagError::TypeMismatch {
+                topic: self.topic().to_string(),
+                expected: T::type_name(),
+                actual: self.type_name().to_string(),
+            });
+        }
+        from_cdr::<T>(self.data()).map_err(|e| self.decode_error(e))
+    }
+}
+
+impl BagReader {
+    /// Opens a bag directory or `.mcap` file strictly ([`ReadOptions::default`]).
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, BagError> {
+        Self::open_with(path, &ReadOptions::default())
+    }
+
+    /// Opens a bag directory or `.mcap` file (see the module docs).
+    pub fn open_with(path: impl AsRef<Path>, options: &ReadOptions) -> Result<Self, BagError> {
+        let path = path.as_ref().to_path_buf();
+        let (metadata, files) = bag_files(&path)?;
+        let mut scan = Scan::default();
+        for (index, file) in files.iter().enumerate() {
+            let data = std::fs::read(file).map_err(|source| BagError::Io {
+                path: file.clone(),
+                source,
+            })?;
+            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                scan.file(file, index, &data)
+            }))
+            .unwrap_or_else(|panic| {
+                let reason = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "unknown".into());
+                Err(BagError::Corrupt {
+                    path: file.clone(),
+                    offset: 0,
+                    reason: format!("the MCAP parser panicked: {reason}"),
+                })
+            });
+            match result {
+                Ok(()) => {}
+                Err(BagError::Truncated { path, offset, .. }) if options.allow_truncated => {
+                    log::warn!(
+                        "{}: truncated at byte {offset}; keeping the messages before it",
+                        path.display()
+                    );
+                    scan.truncations.push(Truncation { file: path, offset });
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        scan.messages.sort_by_key(|m| m.log_time);
+        Ok(BagReader {
+            path,
+            metadata,
+            files,
+            channels: scan.channels,
+            messages: scan.messages,
+            truncations: scan.truncations,
+        })
+    }
+
+    /// The path opened.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// `metadata.yaml`, when the bag has one.
+    pub fn metadata(&self) -> Option<&BagMetadata> {
+        self.metadata.as_ref()
+    }
+
+    /// The storage files read, in order.
+    pub fn files(&self) -> &[PathBuf] {
+        &self.files
+    }
+
+    /// Files that ended early ([`ReadOptions::allow_truncated`]).
+    pub fn truncations(&self) -> &[Truncation] {
+        &self.truncations
+    }
+
+    /// Every topic with its message count, by name. A topic recorded on several channels
+    /// (e.g. two QoS) is listed once, with the first channel's type and QoS.
+    pub fn topics(&self) -> Vec<TopicInfo> {
+        let mut counts = vec![0u64; self.channels.len()];
+        for m in &self.messages {
+            if let Some(c) = counts.get_mut(m.channel) {
+                *c += 1;
+            }
+        }
+        let mut topics: BTreeMap<&str, TopicInfo> = BTreeMap::new();
+        for (c, count) in self.channels.iter().zip(counts) {
+            let entry = topics.entry(&c.topic).or_insert_with(|| TopicInfo {
+                name: c.topic.clone(),
+                type_name: c.type_name.clone(),
+                encoding: c.encoding.clone(),
+                message_count: 0,
+                offered_qos_profiles: meta(c, "offered_qos_profiles"),
+                type_hash: meta(c, "topic_type_hash"),
+            });
+            entry.message_count += count;
+        }
+        topics.into_values().collect()
+    }
+
+    /// The topic `name`, if the bag has it.
+    pub fn topic(&self, name: &str) -> Option<TopicInfo> {
+        self.topics().into_iter().find(|t| t.name == name)
+    }
+
+    /// Number of messages read.
+    pub fn message_count(&self) -> usize {
+        self.messages.len()
+    }
+
+    /// Every message, in log-time order.
+    pub fn all_messages(&self) -> impl Iterator<Item = MessageView<'_>> + '_ {
+        self.messages
+            .iter()
+            .map(move |msg| MessageView { reader: self, msg })
+    }
+
+    /// The messages of `topics`, in log-time order; a topic missing from the bag is
+    /// [`BagError::MissingTopic`].
+    pub fn messages(&self, topics: &[&str]) -> Result<Vec<MessageView<'_>>, BagError> {
+        let mut wanted = vec![false; self.channels.len()];
+        for topic in topics {
+            let mut found = false;
+            for (i, c) in self.channels.iter().enumerate() {
+                if c.topic == *topic {
+                    wanted[i] = true;
+                    found = true;
+                }
+            }
+            if !found {
+                return Err(BagError::MissingTopic {
+                    topic: topic.to_string(),
+                    path: self.path.clone(),
+                });
+            }
+        }
+        Ok(self
+            .all_messages()
+            .filter(|m| wanted.get(m.msg.channel).copied().unwrap_or(false))
+            .collect())
+    }
+}
+
+fn meta(c: &ChannelInfo, key: &str) -> String {
+    c.metadata.get(key).cloned().unwrap_or_default()
+}
+
+/// The metadata and storage files of `path` (module docs, stage 1).
+fn bag_files(path: &Path) -> Result<(Option<BagMetadata>, Vec<PathBuf>), BagError> {
+    let io = |source| BagError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    if !path.is_dir() {
+        std::fs::metadata(path).map_err(io)?;
+        return Ok((None, vec![path.to_path_buf()]));
+    }
+    let meta_path = path.join(METADATA_FILE);
+    if meta_path.exists() {
+        let text = std::fs::read_to_string(&meta_path).map_err(|source| BagError::Io {
+            path: meta_path.clone(),
+            source,
+        })?;
+        let meta = BagMetadata::from_yaml(&text).map_err(|reason| BagError::Metadata {
+            path: meta_path.clone(),
+            reason,
+        })?;
+        if meta.storage_identifier != "mcap" {
+            return Err(BagError::Unsupported {
+                path: meta_path,
+                what: format!("storage `{}` (only mcap)", meta.storage_identifier),
+            });
+        }
+        let mode = meta.compression_mode.to_ascii_lowercase();
+        if !(mode.is_empty() || mode == "none") {
+            return Err(BagError::Unsupported {
+                path: meta_path,
+                what: format!("rosbag2 compression mode `{mode}`"),
+            });
+        }
+        // As rosbag2 and rosbags do: only the file name of each entry counts.
+        let files = meta
+            .relative_file_paths
+            .iter()
+            .map(|f| path.join(Path::new(f).file_name().unwrap_or_default()))
+            .collect();
+        return Ok((Some(meta), files));
+    }
+    let mut files: Vec<PathBuf> = std::fs::read_dir(path)
+        .map_err(io)?
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(BagError::NotABag {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok((None, files))
+}
+
+/// What the walk over the files collects.
+#[derive(Default)]
+struct Scan {
+    channels: Vec<ChannelInfo>,
+    messages: Vec<StoredMessage>,
+    truncations: Vec<Truncation>,
+    /// Per file: schema id → (name, encoding).
+    schemas: HashMap<u16, String>,
+    /// Per file: channel id → index in `channels`.
+    channel_ids: HashMap<u16, usize>,
+}
+
+/// Where a record is, for errors and [`MessageLocation`].
+#[derive(Clone, Copy)]
+struct At<'p> {
+    path: &'p Path,
+    file: usize,
+    offset: u64,
+    chunk_record: Option<usize>,
+}
+
+impl At<'_> {
+    fn corrupt(&self, reason: impl std::fmt::Display) -> BagError {
+        let inside = match self.chunk_record {
+            Some(i) => format!(" (record {i} of its chunk)"),
+            None => String::new(),
+        };
+        BagError::Corrupt {
+            path: self.path.to_path_buf(),
+            offset: self.offset,
+            reason: format!("{reason}{inside}"),
+        }
+    }
+}
+
+fn truncated(path: &Path, offset: usize, what: &str, needed: u64, available: usize) -> BagError {
+    BagError::Truncated {
+        path: path.to_path_buf(),
+        offset: offset as u64,
+        what: what.to_string(),
+        needed,
+        available: available as u64,
+    }
+}
+
+fn record_name(op: u8) -> &'static str {
+    match op {
+        0x01 => "header",
+        0x02 => "footer",
+        0x03 => "schema",
+        0x04 => "channel",
+        0x05 => "message",
+        0x06 => "chunk",
+        0x07 => "message index",
+        0x08 => "chunk index",
+        0x09 => "attachment",
+        0x0A => "attachment index",
+        0x0B => "statistics",
+        0x0C => "metadata",
+        0x0D => "metadata index",
+        0x0E => "summary offset",
+        0x0F => "data end",
+        _ => "record",
+    }
+}
+
+impl Scan {
+    /// Walks one file (module docs, stage 2).
+    fn file(&mut self, path: &Path, file: usize, data: &[u8]) -> Result<(), BagError> {
+        self.schemas.clear();
+        self.channel_ids.clear();
+        if data.len() < MAGIC.len() || &data[..MAGIC.len()] != MAGIC {
+            if MAGIC.starts_with(data) {
+                return Err(truncated(path, 0, "magic", 8, data.len()));
+            }
+            return Err(BagError::NotMcap {
+                path: path.to_path_buf(),
+            });
+        }
+        let mut pos = MAGIC.len();
+        loop {
+            let available = data.len() - pos;
+            if available < 9 {
+                let what = if available == 0 {
+                    "footer (the file ends without one)"
+                } else {
+                    "record header"
+                };
+                return Err(truncated(path, pos, what, 9, available));
+            }
+            let op = data[pos];
+            let mut len_bytes = [0u8; 8];
+            len_bytes.copy_from_slice(&data[pos + 1..pos + 9]);
+            let len = u64::from_le_bytes(len_bytes);
+            let body_start = pos + 9;
+            if len > (data.len() - body_start) as u64 {
+                return Err(truncated(
+                    path,
+                    pos,
+                    record_name(op),
+                    len,
+                    data.len() - body_start,
+                ));
+            }
+            let end = body_start + len as usize;
+            let body = &data[body_start..end];
+            let at = At {
+                path,
+                file,
+                offset: pos as u64,
+                chunk_record: None,
+            };
+            if pos == MAGIC.len() && op != 0x01 {
+                return Err(at.corrupt("the first record is not a header"));
+            }
+            match op {
+                0x02 => {
+                    if data.len() - end < MAGIC.len() {
+                        return Err(truncated(path, end, "end magic", 8, data.len() - end));
+                    }
+                    if &data[end..end + MAGIC.len()] != MAGIC {
+                        return Err(at.corrupt("bad magic after the footer"));
+                    }
+                    return Ok(());
+                }
+                0x01 | 0x03 | 0x04 | 0x05 => {
+                    let record = mcap::parse_record(op, body).map_err(|e| at.corrupt(e))?;
+                    self.record(record, at)?;
+                }
+                0x06 => self.chunk(&data[pos..end], body, at)?,
+                _ => {}
+            }
+            pos = end;
+        }
+    }
+
+    /// One chunk: `record` is the whole top-level record, `body` its body.
+    fn chunk(&mut self, record: &[u8], body: &[u8], at: At<'_>) -> Result<(), BagError> {
+        use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+        let parsed = mcap::parse_record(0x06, body).map_err(|e| at.corrupt(e))?;
+        let mcap::records::Record::Chunk { header, data } = parsed else {
+            return Err(at.corrupt("not a chunk"));
+        };
+        let plausible = if header.compression.is_empty() {
+            header.uncompressed_size == data.len() as u64
+        } else {
+            header.uncompressed_size <= MAX_CHUNK
+        };
+        if !plausible {
+            return Err(at.corrupt(format!(
+                "chunk claims {} uncompressed bytes for {} stored ({})",
+                header.uncompressed_size,
+                data.len(),
+                if header.compression.is_empty() {
+                    "uncompressed"
+                } else {
+                    &header.compression
+                }
+            )));
+        }
+        // NOTE: the record length limit bounds every buffer by the chunk's own (checked)
+        // size, so a corrupt length inside a compressed chunk cannot allocate more.
+        let options = LinearReaderOptions::default()
+            .with_skip_start_magic(true)
+            .with_skip_end_magic(true)
+            .with_validate_chunk_crcs(true)
+            .with_record_length_limit(header.uncompressed_size.max(64) as usize);
+        let mut reader = LinearReader::new_with_options(options);
+        let mut input = record;
+        let mut index = 0;
+        while let Some(event) = reader.next_event() {
+            let inner = At {
+                chunk_record: Some(index),
+                ..at
+            };
+            match event.map_err(|e| inner.corrupt(e))? {
+                LinearReadEvent::ReadRequest(need) => {
+                    let n = need.min(input.len());
+                    reader.insert(n).copy_from_slice(&input[..n]);
+                    reader.notify_read(n);
+                    input = &input[n..];
+                }
+                LinearReadEvent::Record { data, opcode } => {
+                    index += 1;
+                    if matches!(opcode, 0x03..=0x05) {
+                        let parsed = mcap::parse_record(opcode, data)
+                            .map_err(|e| inner.corrupt(e))?
+                            .into_owned();
+                        self.record(parsed, inner)?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn record(&mut self, record: mcap::records::Record<'_>, at: At<'_>) -> Result<(), BagError> {
+        use mcap::records::Record;
+        match record {
+            Record::Header(h) => {
+                if h.profile != "ros2" {
+                    log::warn!(
+                        "{}: MCAP profile `{}`, not `ros2`",
+                        at.path.display(),
+                        h.profile
+                    );
+                }
+            }
+            Record::Schema { header, .. } => {
+                if header.id == 0 {
+                    return Err(at.corrupt("schema id 0"));
+                }
+                self.schemas.insert(header.id, header.name);
+            }
+            Record::Channel(c) => {
+                let type_name = match c.schema_id {
+                    0 => String::new(),
+                    id => self.schemas.get(&id).cloned().ok_or_else(|| {
+                        at.corrupt(format!("channel {} on unknown schema {id}", c.topic))
+                    })?,
+                };
+                let info = ChannelInfo {
+                    topic: c.topic,
+                    type_name,
+                    encoding: c.message_encoding,
+                    metadata: c.metadata,
+                };
+                let index = match self.channels.iter().position(|x| *x == info) {
+                    Some(i) => i,
+                    None => {
+                        self.channels.push(info);
+                        self.channels.len() - 1
+                    }
+                };
+                self.channel_ids.insert(c.id, index);
+            }
+            Record::Message { header, data } => {
+                let channel = *self.channel_ids.get(&header.channel_id).ok_or_else(|| {
+                    at.corrupt(format!("message on unknown channel {}", header.channel_id))
+                })?;
+                self.messages.push(StoredMessage {
+                    channel,
+                    file: at.file,
+                    offset: at.offset,
+                    chunk_record: at.chunk_record,
+                    sequence: header.sequence,
+                    log_time: header.log_time,
+                    publish_time: header.publish_time,
+                    data: data.into_owned(),
+                });
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,412 @@
+//! [`replay`]: a bag played offline through the same [`Navigator`] the `camrl_nav` node
+//! runs — how a user tests a policy or a model on recorded data, deterministically and
+//! faster than real time.
+//!
+//! How a replay works:
+//! 1. the input topics (humans — `TrackedHumanArray` or `People` —, `odom`, `goal_pose`) are
+//!    required, `cmd_vel` (`Twist` or `TwistStamped`) and `/clock` optional; every message
+//!    is decoded first, so a corrupt bag fails before anything is replayed;
+//! 2. ticks are scheduled on the bag's log time, every `control_period` from the first input
+//!    message, until the last message; the log time is the steady clock (the receive time
+//!    of each message and `NavTime::steady`);
+//! 3. the ROS clock (`NavTime::stamp`, against which stamps age) is the latest `/clock`
+//!    message when the bag has one ([`ReplayClock::Auto`]), else the log time — as the node
+//!    with and without `use_sim_time`; ticks before the first `/clock` are skipped, as the
+//!    node waits for a valid sim clock;
+//! 4. before each tick every input logged at or before it is handed to the navigator in
+//!    log-time order; then [`Navigator::tick`] runs;
+//! 5. the recorded `cmd_vel` of a tick is the first one logged in `[tick, tick + period)`:
+//!    a simulated bag logs it with the tick's inputs, a live bag a few ms later. Commands
+//!    are compared by `|Δ| = √(Δvx² + Δvy² + Δwz²)`.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::PathBuf;
+
+use super::decode::BagMessage;
+use super::reader::{BagReader, MessageView};
+use super::BagError;
+use crate::nav::{Command, GoalInput, HumansInput, NavTime, Navigator, OdomInput, TickAction};
+use crate::ros::convert::{
+    command_from_twist, goal_input, humans_input, odom_input, people_input, secs_from_time,
+};
+
+/// Topics a replay reads (fully qualified names).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReplayTopics {
+    /// Tracked humans, `TrackedHumanArray` or `People` (default: `/humans`).
+    pub humans: String,
+    /// Odometry (default: `/odom`).
+    pub odom: String,
+    /// Goal (default: `/goal_pose`).
+    pub goal: String,
+    /// Recorded commands, optional in the bag (default: `/cmd_vel`).
+    pub cmd_vel: String,
+    /// Simulated clock, optional in the bag (default: `/clock`).
+    pub clock: String,
+}
+
+impl Default for ReplayTopics {
+    fn default() -> Self {
+        ReplayTopics {
+            humans: "/humans".into(),
+            odom: "/odom".into(),
+            goal: "/goal_pose".into(),
+            cmd_vel: "/cmd_vel".into(),
+            clock: "/clock".into(),
+        }
+    }
+}
+
+/// Which clock is the navigator's ROS clock during a replay.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ReplayClock {
+    /// `/clock` when the bag has it, else the log time (default).
+    #[default]
+    Auto,
+    /// The log time (the node without `use_sim_time`, stamps from the recording machine).
+    LogTime,
+    /// The latest `/clock` message (the node with `use_sim_time`); the topic is required.
+    ClockTopic,
+}
+
+/// How a bag is replayed. The control period and limits are the navigator's own config.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct ReplayConfig {
+    /// Topic names.
+    pub topics: ReplayTopics,
+    /// The ROS clock (default: [`ReplayClock::Auto`]).
+    pub clock: ReplayClock,
+    /// Keep every tick in [`ReplaySummary::tick_log`] (default: `false`).
+    pub keep_ticks: bool,
+}
+
+/// One tick of a replay.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayTick {
+    /// Log time of the tick, s.
+    pub time: f64,
+    /// ROS-clock time of the tick, s.
+    pub stamp: f64,
+    /// What the navigator published.
+    pub action: TickAction,
+    /// Label of the reason there was no fresh command ([`crate::nav::NavError::label`]).
+    pub reason: Option<&'static str>,
+    /// The recorded command of this tick.
+    pub recorded: Option<Command>,
+    /// `|replayed − recorded|`, m/s, when both exist.
+    pub delta: Option<f64>,
+}
+
+/// The outcome of a [`replay`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ReplaySummary {
+    /// The bag.
+    pub bag: PathBuf,
+    /// The navigator's policy.
+    pub policy: String,
+    /// The control period used, s.
+    pub control_period: f64,
+    /// Whether the ROS clock was `/clock` (else the log time).
+    pub sim_clock: bool,
+    /// Log time from the first to the last tick, s.
+    pub duration: f64,
+    /// Ticks run.
+    pub ticks: usize,
+    /// Ticks skipped before the first `/clock` message.
+    pub ticks_without_clock: usize,
+    /// Fresh commands published.
+    pub commands: usize,
+    /// Zero commands published (the first tick of each failure).
+    pub zero_commands: usize,
+    /// Ticks that published nothing.
+    pub silent: usize,
+    /// Ticks without a fresh command, by reason label (`goal_reached`, `stale_input`, …).
+    pub stops_by_reason: BTreeMap<String, usize>,
+    /// Messages handed to the navigator, by topic.
+    pub inputs: BTreeMap<String, usize>,
+    /// Inputs the navigator rejected, by reason label.
+    pub rejected: BTreeMap<String, usize>,
+    /// `cmd_vel` messages in the bag.
+    pub recorded_commands: usize,
+    /// Ticks where a replayed and a recorded command were compared.
+    pub compared: usize,
+    /// Ticks that published a command where the bag has none.
+    pub replayed_only: usize,
+    /// Recorded commands without a replayed one (silent tick, or outside the ticks).
+    pub recorded_only: usize,
+    /// Mean `|Δcmd|` over the compared ticks, m/s.
+    pub mean_delta: Option<f64>,
+    /// Largest `|Δcmd|`, m/s.
+    pub max_delta: Option<f64>,
+    /// Log time of the largest `|Δcmd|`, s.
+    pub max_delta_time: Option<f64>,
+    /// Mean planning time per tick, ms.
+    pub planning_ms_mean: f64,
+    /// Largest planning time, ms.
+    pub planning_ms_max: f64,
+    /// Every tick, when [`ReplayConfig::keep_ticks`].
+    pub tick_log: Vec<ReplayTick>,
+}
+
+/// One decoded message of the replayed topics.
+enum Event {
+    Humans(HumansInput),
+    Odom(OdomInput),
+    Goal(GoalInput),
+    Clock(f64),
+    Cmd(Command),
+}
+
+fn wrong_type(m: &MessageView<'_>, expected: &str) -> BagError {
+    BagError::TypeMismatch {
+        topic: m.topic().to_string(),
+        expected: expected.to_string(),
+        actual: m.type_name().to_string(),
+    }
+}
+
+/// Decodes a message of one of the replayed topics (stage 1).
+fn event(m: &MessageView<'_>, topics: &ReplayTopics) -> Result<Event, BagError> {
+    let topic = m.topic();
+    let msg = m.decode();
+    let t = m.log_time_secs();
+    Ok(if topic == topics.humans {
+        match msg? {
+            BagMessage::TrackedHumans(h) => Event::Humans(humans_input(&h)),
+            BagMessage::People(p) => Event::Humans(people_input(&p)),
+            _ => return Err(wrong_type(m, "camrl_msgs/msg/TrackedHumanArray")),
+        }
+    } else if topic == topics.odom {
+        match msg? {
+            BagMessage::Odometry(o) => Event::Odom(odom_input(&o)),
+            _ => return Err(wrong_type(m, "nav_msgs/msg/Odometry")),
+        }
+    } else if topic == topics.goal {
+        match msg? {
+            BagMessage::PoseStamped(g) => Event::Goal(goal_input(&g)),
+            _ => return Err(wrong_type(m, "geometry_msgs/msg/PoseStamped")),
+        }
+    } else if topic == topics.clock {
+        match msg? {
+            BagMessage::Clock(c) => Event::Clock(secs_from_time(c.clock)),
+            _ => return Err(wrong_type(m, "rosgraph_msgs/msg/Clock")),
+        }
+    } else {
+        match msg? {
+            BagMessage::Twist(tw) => Event::Cmd(command_from_twist(&tw, t)),
+            BagMessage::TwistStamped(ts) => Event::Cmd(command_from_twist(
+                &ts.twist,
+                secs_from_time(ts.header.stamp),
+            )),
+            _ => return Err(wrong_type(m, "geometry_msgs/msg/Twist")),
+        }
+    })
+}
+
+fn delta(a: &Command, b: &Command) -> f64 {
+    ((a.vx - b.vx).powi(2) + (a.vy - b.vy).powi(2) + (a.wz - b.wz).powi(2)).sqrt()
+}
+
+/// Replays `bag` through `navigator` (see the module docs) and summarises what it did.
+pub fn replay(
+    bag: &BagReader,
+    navigator: &mut Navigator,
+    config: &ReplayConfig,
+) -> Result<ReplaySummary, BagError> {
+    let topics = &config.topics;
+    let has = |t: &str| bag.topic(t).is_some();
+    let sim_clock = match config.clock {
+        ReplayClock::Auto => has(&topics.clock),
+        ReplayClock::LogTime => false,
+        ReplayClock::ClockTopic => true,
+    };
+    let mut names = vec![topics.humans.as_str(), &topics.odom, &topics.goal];
+    if has(&topics.cmd_vel) {
+        names.push(&topics.cmd_vel);
+    }
+    if sim_clock {
+        names.push(&topics.clock);
+    }
+    let mut inputs = Vec::new();
+    let mut recorded = Vec::new();
+    for m in bag.messages(&names)? {
+        match event(&m, topics)? {
+            Event::Cmd(c) => recorded.push((m.log_time(), c)),
+            e => inputs.push((m.log_time(), m.topic(), e)),
+        }
+    }
+    let period = navigator.config().control_period;
+    let period_ns = ((period * 1e9).round() as u64).max(1);
+    let mut s = ReplaySummary {
+        bag: bag.path().to_path_buf(),
+        policy: navigator.policy_name(),
+        control_period: period,
+        sim_clock,
+        recorded_commands: recorded.len(),
+        ..ReplaySummary::default()
+    };
+    let first_input = inputs
+        .iter()
+        .find(|(_, _, e)| !matches!(e, Event::Clock(_)))
+        .map(|(t, _, _)| *t);
+    let Some(start) = first_input else {
+        s.recorded_only = recorded.len();
+        return Ok(s);
+    };
+    let end = inputs
+        .iter()
+        .map(|(t, _, _)| *t)
+        .chain(recorded.iter().map(|(t, _)| *t))
+        .max()
+        .unwrap_or(start);
+    let (mut next_input, mut next_cmd) = (0, 0);
+    let mut clock: Option<f64> = None;
+    let (mut delta_sum, mut planning_sum) = (0.0, 0.0);
+    let mut tick_ns = start;
+    while tick_ns <= end {
+        let time = tick_ns as f64 * 1e-9;
+        // Stage 4: every input logged at or before the tick.
+        while let Some((t, topic, e)) = inputs.get(next_input).filter(|(t, _, _)| *t <= tick_ns) {
+            next_input += 1;
+            let received = *t as f64 * 1e-9;
+            let fed = match e {
+                Event::Humans(h) => navigator.set_humans(h.clone(), received),
+                Event::Odom(o) => navigator.set_odom(*o, received),
+                Event::Goal(g) => navigator.set_goal(*g, received),
+                Event::Clock(c) => {
+                    clock = Some(*c);
+                    continue;
+                }
+                Event::Cmd(_) => continue,
+            };
+            *s.inputs.entry(topic.to_string()).or_default() += 1;
+            if let Err(e) = fed {
+                *s.rejected.entry(e.label().to_string()).or_default() += 1;
+            }
+        }
+        // Stage 5: the recorded command of this tick; earlier ones had no tick.
+        while recorded.get(next_cmd).is_some_and(|(t, _)| *t < tick_ns) {
+            next_cmd += 1;
+            s.recorded_only += 1;
+        }
+        let rec = recorded
+            .get(next_cmd)
+            .filter(|(t, _)| *t < tick_ns + period_ns)
+            .map(|(_, c)| *c);
+        if rec.is_some() {
+            next_cmd += 1;
+        }
+        let stamp = if sim_clock { clock } else { Some(time) };
+        let Some(stamp) = stamp else {
+            s.ticks_without_clock += 1;
+            s.recorded_only += usize::from(rec.is_some());
+            tick_ns += period_ns;
+            continue;
+        };
+        let out = navigator.tick(NavTime {
+            stamp,
+            steady: time,
+        });
+        s.ticks += 1;
+        s.duration = time - start as f64 * 1e-9;
+        planning_sum += out.planning_ms;
+        s.planning_ms_max = s.planning_ms_max.max(out.planning_ms);
+        match out.action {
+            TickAction::Command(_) => s.commands += 1,
+            TickAction::Stop(_) => s.zero_commands += 1,
+            TickAction::Silent => s.silent += 1,
+        }
+        let reason = out.reason.as_ref().map(|e| e.label());
+        if let Some(label) = reason {
+            *s.stops_by_reason.entry(label.to_string()).or_default() += 1;
+        }
+        let d = match (out.command(), &rec) {
+            (Some(c), Some(r)) => Some(delta(c, r)),
+            (Some(_), None) => {
+                s.replayed_only += 1;
+                None
+            }
+            (None, Some(_)) => {
+                s.recorded_only += 1;
+                None
+            }
+            (None, None) => None,
+        };
+        if let Some(d) = d {
+            s.compared += 1;
+            delta_sum += d;
+            if s.max_delta.is_none_or(|m| d > m) {
+                s.max_delta = Some(d);
+                s.max_delta_time = Some(time);
+            }
+        }
+        if config.keep_ticks {
+            s.tick_log.push(ReplayTick {
+                time,
+                stamp,
+                action: out.action,
+                reason,
+                recorded: rec,
+                delta: d,
+            });
+        }
+        tick_ns += period_ns;
+    }
+    s.recorded_only += recorded.len() - next_cmd.min(recorded.len());
+    s.mean_delta = (s.compared > 0).then(|| delta_sum / s.compared as f64);
+    if s.ticks > 0 {
+        s.planning_ms_mean = planning_sum / s.ticks as f64;
+    }
+    Ok(s)
+}
+
+impl fmt::Display for ReplaySummary {
+    /// A markdown table of the summary.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let clock = if self.sim_clock { "/clock" } else { "log time" };
+        writeln!(
+            f,
+            "replay of {} with policy `{}` (control period {} s, ROS clock: {clock})\n",
+            self.bag.display(),
+            self.policy,
+            self.control_period
+        )?;
+        writeln!(f, "| quantity | value |\n|---|---|")?;
+        let mut row = |k: &str, v: String| writeln!(f, "| {k} | {v} |");
+        row("bag time replayed", format!("{:.2} s", self.duration))?;
+        row("ticks", self.ticks.to_string())?;
+        if self.ticks_without_clock > 0 {
+            row("ticks before /clock", self.ticks_without_clock.to_string())?;
+        }
+        row("fresh commands", self.commands.to_string())?;
+        row("zero commands (stops)", self.zero_commands.to_string())?;
+        row("silent ticks", self.silent.to_string())?;
+        for (reason, n) in &self.stops_by_reason {
+            row(&format!("ticks without command: {reason}"), n.to_string())?;
+        }
+        for (topic, n) in &self.inputs {
+            row(&format!("inputs fed: {topic}"), n.to_string())?;
+        }
+        for (reason, n) in &self.rejected {
+            row(&format!("inputs rejected: {reason}"), n.to_string())?;
+        }
+        row("recorded cmd_vel", self.recorded_commands.to_string())?;
+        row("compared commands", self.compared.to_string())?;
+        let opt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.3e} m/s"));
+        row("mean \\|Δcmd\\|", opt(self.mean_delta))?;
+        let at = self
+            .max_delta_time
+            .map_or(String::new(), |t| format!(" at t = {t:.2} s"));
+        row("max \\|Δcmd\\|", format!("{}{at}", opt(self.max_delta)))?;
+        row("replayed without recorded", self.replayed_only.to_string())?;
+        row("recorded without replayed", self.recorded_only.to_string())?;
+        row(
+            "planning time mean / max",
+            format!(
+                "{:.3} / {:.3} ms",
+                self.planning_ms_mean, self.planning_ms_max
+            ),
+        )
+    }
+}
