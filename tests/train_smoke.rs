@@ -46,7 +46,11 @@ fn tiny_training_run_learns_saves_and_resumes_identically() {
     let rows = read_log(&full.run_dir.join("log.csv")).unwrap();
     assert_eq!(rows.iter().filter(|r| r.phase == "rl").count(), 8);
     assert_eq!(rows.iter().filter(|r| r.phase == "il_epoch").count(), 4);
-    assert_eq!(rows.iter().filter(|r| r.phase == "val").count(), 2);
+    // Validations: after imitation (episode 0), then every 4 RL episodes.
+    let val: Vec<usize> = rows.iter().filter(|r| r.phase == "val").map(|r| r.episode).collect();
+    assert_eq!(val, vec![0, 4, 8]);
+    assert!(full.run_dir.join("imitation.safetensors").exists());
+    assert!(full.best_model_path.as_ref().is_some_and(|p| p.exists()));
 
     // The saved model loads back bit-identically (save → load → save → load).
     let w = weights(&full.model_path);

@@ -111,6 +111,8 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
         optimizer.load_state(state).map_err(|e| TrainError::Checkpoint { path: run_dir.display().to_string(), reason: e })?;
     }
 
+    let look = LookaheadConfig { gamma: cfg.gamma, ..LookaheadConfig::for_sim(&sim) };
+
     // 2. Imitation.
     let mut summary_demos = None;
     let mut imitation_loss = None;
@@ -138,6 +140,13 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
         bar.finish_and_clear();
         log::info!("imitation loss: epoch 0 {:.5} → epoch {} {:.5}", first_last.0, cfg.imitation.epochs.saturating_sub(1), first_last.1);
         target.copy_weights_from(&model).map_err(|e| TrainError::Model(e.to_string()))?;
+        // The imitation model is validated (RL episode 0) and kept: the baseline RL must beat.
+        if cfg.rl.validation_cases > 0 {
+            let m = validate(cfg, &sim, &look, &model)?;
+            record_validation(&mut csv, &mut progress, &m, elapsed(&started))?;
+            save_best(&model, &meta, &progress, &run_dir.join("imitation.safetensors"))?;
+            save_best(&model, &meta, &progress, &run_dir.join("best.safetensors"))?;
+        }
         progress.imitation_done = true;
         progress.log_bytes = csv.bytes()?;
         progress.elapsed_s = elapsed(&started);
@@ -148,7 +157,6 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
 
     // 3. RL.
     optimizer.set_lr(cfg.rl.learning_rate);
-    let look = LookaheadConfig { gamma: cfg.gamma, ..LookaheadConfig::for_sim(&sim) };
     let (mut sampler_vs, sampler_net) = acting_copy(&model)?;
     let mut sampler = LookaheadPolicy::new(sampler_net, &look).map_err(|e| TrainError::Config(e.to_string()))?;
     let discount = cfg.gamma.powf(sim.time_step * sim.robot_v_pref);
@@ -219,29 +227,8 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
         // eval
         if progress.rl_episodes_done % cfg.rl.validation_interval == 0 || progress.rl_episodes_done == cfg.rl.episodes {
             let m = validate(cfg, &sim, &look, &model)?;
-            log::info!(
-                "validation after {} RL episodes: SR {:.2} CR {:.2} TO {:.2}",
-                progress.rl_episodes_done, m.success_rate, m.collision_rate, m.timeout_rate
-            );
-            csv.write(&LogRow {
-                phase: "val".into(),
-                episode: progress.rl_episodes_done,
-                success: Some(m.success_rate),
-                collision: Some(m.collision_rate),
-                timeout: Some(m.timeout_rate),
-                reward: Some(m.mean_return),
-                mean_time: m.mean_time,
-                elapsed_s: elapsed(&started),
-                ..Default::default()
-            })?;
-            let better = progress.best_validation.is_none_or(|(best, _)| m.success_rate > best);
-            progress.last_validation = serde_json::to_value(&m).ok();
-            if better {
-                progress.best_validation = Some((m.success_rate, progress.rl_episodes_done));
-                let mut best_meta = meta.clone();
-                best_meta.rl_episodes = progress.rl_episodes_done as u64;
-                best_meta.validation = progress.last_validation.clone();
-                model.save(run_dir.join("best.safetensors"), &best_meta).map_err(|e| TrainError::Model(e.to_string()))?;
+            if record_validation(&mut csv, &mut progress, &m, elapsed(&started))? {
+                save_best(&model, &meta, &progress, &run_dir.join("best.safetensors"))?;
             }
             last_validation = Some(m);
         }
@@ -270,6 +257,41 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
         rl_episodes_done: progress.rl_episodes_done,
         last_validation,
     })
+}
+
+/// Logs a validation of the model after `progress.rl_episodes_done` RL episodes; returns
+/// whether it is the best so far (then `progress.best_validation` points at it).
+fn record_validation(csv: &mut CsvLog, progress: &mut Progress, m: &Metrics, elapsed_s: f64) -> Result<bool, TrainError> {
+    let episode = progress.rl_episodes_done;
+    log::info!(
+        "validation after {episode} RL episodes: SR {:.2} CR {:.2} TO {:.2}",
+        m.success_rate, m.collision_rate, m.timeout_rate
+    );
+    csv.write(&LogRow {
+        phase: "val".into(),
+        episode,
+        success: Some(m.success_rate),
+        collision: Some(m.collision_rate),
+        timeout: Some(m.timeout_rate),
+        reward: Some(m.mean_return),
+        mean_time: m.mean_time,
+        elapsed_s,
+        ..Default::default()
+    })?;
+    progress.last_validation = serde_json::to_value(m).ok();
+    let better = progress.best_validation.is_none_or(|(best, _)| m.success_rate > best);
+    if better {
+        progress.best_validation = Some((m.success_rate, episode));
+    }
+    Ok(better)
+}
+
+/// Saves `model` with metadata describing the current progress and last validation.
+fn save_best(model: &ValueModel, meta: &ModelMetadata, progress: &Progress, path: &std::path::Path) -> Result<(), TrainError> {
+    let mut m = meta.clone();
+    m.rl_episodes = progress.rl_episodes_done as u64;
+    m.validation = progress.last_validation.clone();
+    model.save(path, &m).map_err(|e| TrainError::Model(e.to_string()))
 }
 
 /// One pass over the memory in shuffled mini-batches; returns the mean MSE.
