@@ -10,3 +10,9 @@ mod ros_pubsub;
 // rosbag2 MCAP bags: record a simulated episode, read it back against the simulation, replay it through the navigator (ORCA reproduces its commands), damaged files, rosbags cross-check.
 #[cfg(feature = "ros")]
 mod bag_replay;
+// The camrl_nav node over loopback DDS: watchdog, goal, invalid input, lockstep, model file, names, the binary's --ros-args and exit codes, param docs.
+#[cfg(feature = "ros")]
+mod ros_nav_node;
+// camrl_nav against Cyclone DDS (Python peer, scripts/cyclone_peer.py): sim-time inputs in; Twist/TwistStamped, markers, diagnostics decoded out.
+#[cfg(feature = "ros")]
+mod ros_interop;

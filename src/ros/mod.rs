@@ -34,8 +34,11 @@
 
 mod clock;
 pub mod convert;
+mod convert_nav;
 pub mod msgs;
 mod names;
+pub mod nav_params;
+pub mod nodes;
 mod param_file;
 mod param_value;
 mod params;

@@ -1,0 +1,638 @@
+//! The control thread of `camrl_nav`: it owns the [`Navigator`] and the publishers, takes
+//! converted inputs from the subscription tasks over a channel, and decides.
+//!
+//! Why a thread of its own: a decision of the learned policy takes ≈ 1–10 ms of CPU (tch);
+//! run inline on an async worker it would stall the subscription tasks and the spinner. The
+//! DDS readers never wait for it: the subscription tasks only convert, stamp the receive time
+//! and `try_send` (a full channel drops the message and counts it).
+//!
+//! One iteration of the loop:
+//! 1. timer mode: wait for the next event until the next tick deadline (steady clock,
+//!    `control_period`, no drift; a late tick skips missed periods instead of bursting);
+//!    lockstep mode (`tick_on_input`): wait for the next event only;
+//! 2. an input event goes into the navigator (`set_odom`/`set_humans`/`set_goal`) with its
+//!    steady receive time; a rejected message (wrong frame, undecodable) replaces that input
+//!    with an invalid one, so the navigator stops just as for a NaN;
+//! 3. at a deadline — or, in lockstep, when odometry and humans with the same stamp are both
+//!    in and that stamp was not decided yet — [`Navigator::tick`] runs and its action is
+//!    published as it says: a command, the one zero of a stop, nothing while silent (lockstep
+//!    publishes a zero then too: one `cmd_vel` per simulated step);
+//! 4. markers (if enabled) and, when due or when the state changed, `/diagnostics` follow.
+//!
+//! Nothing here panics on input: every failure is logged (throttled) and counted.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use ros2_client::Publisher;
+
+use super::super::convert::{time_from_secs, twist_from_command, twist_stamped_from_command};
+use super::super::convert_nav::{
+    age_value, diagnostic_level, diagnostics_msg, markers_msg, DiagnosticsReport, MarkerScene,
+};
+use super::super::msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
+use super::super::msgs::geometry_msgs::{Twist, TwistStamped};
+use super::super::msgs::visualization_msgs::MarkerArray;
+use super::super::nav_params::NavNodeConfig;
+use super::super::RosClock;
+use crate::nav::{
+    Command, GoalInput, HumanTrack, HumansInput, InputKind, NavTime, Navigator, OdomInput,
+    TickAction, TickOutput,
+};
+
+/// What the subscription tasks (and the parameter callback) send to the control thread.
+#[derive(Debug)]
+pub(super) enum Event {
+    /// A converted odometry message; `stamp_ns` is its header stamp.
+    Odom {
+        input: OdomInput,
+        stamp_ns: i64,
+        received: f64,
+    },
+    /// A converted humans message.
+    Humans {
+        input: HumansInput,
+        stamp_ns: i64,
+        received: f64,
+    },
+    /// A converted goal.
+    Goal { input: GoalInput, received: f64 },
+    /// A message of `input` the node could not use; `stamp_ns` when it decoded.
+    Rejected {
+        input: InputKind,
+        reason: String,
+        stamp_ns: Option<i64>,
+        received: f64,
+    },
+    /// A validated new configuration (a dynamic parameter changed).
+    Config(Box<NavNodeConfig>),
+    /// Stop the thread.
+    Shutdown,
+}
+
+/// `cmd_vel` as `Twist` or `TwistStamped`.
+pub(super) enum CmdVelPublisher {
+    /// `geometry_msgs/Twist`.
+    Twist(Publisher<Twist>),
+    /// `geometry_msgs/TwistStamped`.
+    Stamped(Publisher<TwistStamped>),
+}
+
+/// The control thread's publishers.
+pub(super) struct Outputs {
+    pub cmd_vel: CmdVelPublisher,
+    pub markers: Publisher<MarkerArray>,
+    pub diagnostics: Publisher<DiagnosticArray>,
+}
+
+/// Logs at most once per period per key, counting what it suppressed.
+#[derive(Debug)]
+pub(super) struct LogThrottle {
+    period: Duration,
+    last: Vec<(&'static str, Instant, u64)>,
+}
+
+impl LogThrottle {
+    /// A throttle letting one message per key through every `period`.
+    pub fn new(period: Duration) -> Self {
+        Self {
+            period,
+            last: Vec::new(),
+        }
+    }
+
+    /// `Some(suppressed since the last one)` when a message of `key` may be logged now.
+    pub fn allow(&mut self, key: &'static str) -> Option<u64> {
+        let now = Instant::now();
+        match self.last.iter_mut().find(|(k, _, _)| *k == key) {
+            None => {
+                self.last.push((key, now, 0));
+                Some(0)
+            }
+            Some((_, at, suppressed)) if now.duration_since(*at) >= self.period => {
+                let n = *suppressed;
+                *at = now;
+                *suppressed = 0;
+                Some(n)
+            }
+            Some((_, _, suppressed)) => {
+                *suppressed += 1;
+                None
+            }
+        }
+    }
+}
+
+/// How often a repeated failure is logged.
+pub(super) const LOG_PERIOD: Duration = Duration::from_secs(5);
+
+/// Lockstep pairing: the newest stamps of odometry and humans, and the last decided one.
+#[derive(Debug, Default)]
+struct Pairing {
+    odom: Option<i64>,
+    humans: Option<i64>,
+    decided: Option<i64>,
+    /// A complete pair that waits for the first goal.
+    waiting_for_goal: Option<i64>,
+}
+
+impl Pairing {
+    /// The stamp of a new complete pair, if this update made one.
+    fn complete(&mut self) -> Option<i64> {
+        match (self.odom, self.humans) {
+            (Some(o), Some(h)) if o == h && self.decided != Some(o) => Some(o),
+            _ => None,
+        }
+    }
+}
+
+/// Counters reported in `/diagnostics`.
+#[derive(Debug, Default)]
+struct Counters {
+    decisions: u64,
+    commands: u64,
+    stops: u64,
+    rejected: u64,
+}
+
+/// Identity strings of the diagnostics status.
+pub(super) struct Identity {
+    /// `<node name>: navigation`.
+    pub status_name: String,
+    /// The node's fully qualified name.
+    pub fqn: String,
+}
+
+/// The control thread's state (see the module docs).
+pub(super) struct Control {
+    nav: Navigator,
+    config: NavNodeConfig,
+    outputs: Outputs,
+    clock: RosClock,
+    epoch: Instant,
+    identity: Identity,
+    dropped: Arc<AtomicU64>,
+    humans: Vec<HumanTrack>,
+    humans_received: Option<f64>,
+    odom: Option<OdomInput>,
+    goal: Option<GoalInput>,
+    /// Per input (odom, humans, goal): why the node rejected its newest message.
+    rejections: [Option<String>; 3],
+    pairing: Pairing,
+    counters: Counters,
+    last_report: Option<f64>,
+    last_state: Option<(u8, &'static str)>,
+    planning_ms_max: f64,
+    throttle: LogThrottle,
+}
+
+fn slot(kind: InputKind) -> usize {
+    match kind {
+        InputKind::Odom => 0,
+        InputKind::Humans => 1,
+        InputKind::Goal => 2,
+    }
+}
+
+fn nan_odom() -> OdomInput {
+    OdomInput {
+        stamp: f64::NAN,
+        x: f64::NAN,
+        y: f64::NAN,
+        yaw: f64::NAN,
+        vx: f64::NAN,
+        vy: f64::NAN,
+        wz: f64::NAN,
+    }
+}
+
+impl Control {
+    /// The state of a control thread around `nav`.
+    pub fn new(
+        nav: Navigator,
+        config: NavNodeConfig,
+        outputs: Outputs,
+        clock: RosClock,
+        epoch: Instant,
+        identity: Identity,
+        dropped: Arc<AtomicU64>,
+    ) -> Self {
+        Control {
+            nav,
+            config,
+            outputs,
+            clock,
+            epoch,
+            identity,
+            dropped,
+            humans: Vec::new(),
+            humans_received: None,
+            odom: None,
+            goal: None,
+            rejections: [None, None, None],
+            pairing: Pairing::default(),
+            counters: Counters::default(),
+            last_report: None,
+            last_state: None,
+            planning_ms_max: 0.0,
+            throttle: LogThrottle::new(LOG_PERIOD),
+        }
+    }
+
+    fn steady(&self) -> f64 {
+        self.epoch.elapsed().as_secs_f64()
+    }
+
+    /// Runs until [`Event::Shutdown`] or until every sender is gone.
+    pub fn run(mut self, events: Receiver<Event>) {
+        if self.config.tick_on_input {
+            self.run_lockstep(&events);
+        } else {
+            self.run_timer(&events);
+        }
+        log::debug!("camrl_nav control thread stopped");
+    }
+
+    fn run_lockstep(&mut self, events: &Receiver<Event>) {
+        loop {
+            let event = if self.pairing.waiting_for_goal.is_some() {
+                // A pair waits for the first goal at most `input_timeout`; then it is decided
+                // without one (a stop), so that the step still gets its command.
+                let wait = Duration::from_secs_f64(self.config.nav.input_timeout);
+                match events.recv_timeout(wait) {
+                    Ok(event) => event,
+                    Err(RecvTimeoutError::Timeout) => {
+                        if let Some(stamp_ns) = self.pairing.waiting_for_goal.take() {
+                            self.tick_pair(stamp_ns);
+                        }
+                        continue;
+                    }
+                    Err(RecvTimeoutError::Disconnected) => return,
+                }
+            } else {
+                match events.recv() {
+                    Ok(event) => event,
+                    Err(_) => return,
+                }
+            };
+            if !self.handle(event) {
+                return;
+            }
+        }
+    }
+
+    fn run_timer(&mut self, events: &Receiver<Event>) {
+        let period = Duration::from_secs_f64(self.config.nav.control_period);
+        let mut deadline = Instant::now() + period;
+        loop {
+            let now = Instant::now();
+            if now >= deadline {
+                // NOTE: ticks first, so that a flood of events cannot starve the timer.
+                let ros_now = self.clock.now().as_secs_f64();
+                self.tick(NavTime {
+                    stamp: ros_now,
+                    steady: self.steady(),
+                });
+                deadline += period;
+                if deadline <= Instant::now() {
+                    deadline = Instant::now() + period;
+                }
+                continue;
+            }
+            match events.recv_timeout(deadline - now) {
+                Ok(event) => {
+                    if !self.handle(event) {
+                        return;
+                    }
+                }
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => return,
+            }
+        }
+    }
+
+    /// Takes one event; `false` to stop.
+    fn handle(&mut self, event: Event) -> bool {
+        match event {
+            Event::Odom {
+                input,
+                stamp_ns,
+                received,
+            } => {
+                self.rejections[slot(InputKind::Odom)] = None;
+                self.odom = Some(input);
+                if let Err(e) = self.nav.set_odom(input, received) {
+                    self.count_invalid("invalid_odom", &e.to_string());
+                }
+                self.pairing.odom = Some(stamp_ns);
+                self.after_pair_input();
+            }
+            Event::Humans {
+                input,
+                stamp_ns,
+                received,
+            } => {
+                self.rejections[slot(InputKind::Humans)] = None;
+                self.humans.clear();
+                self.humans.extend_from_slice(&input.humans);
+                self.humans_received = Some(received);
+                if let Err(e) = self.nav.set_humans(input, received) {
+                    self.count_invalid("invalid_humans", &e.to_string());
+                }
+                self.pairing.humans = Some(stamp_ns);
+                self.after_pair_input();
+            }
+            Event::Goal { input, received } => {
+                self.rejections[slot(InputKind::Goal)] = None;
+                self.goal = Some(input);
+                if let Err(e) = self.nav.set_goal(input, received) {
+                    self.count_invalid("invalid_goal", &e.to_string());
+                }
+                if let Some(stamp_ns) = self.pairing.waiting_for_goal.take() {
+                    self.tick_pair(stamp_ns);
+                }
+            }
+            Event::Rejected {
+                input,
+                reason,
+                stamp_ns,
+                received,
+            } => self.reject(input, reason, stamp_ns, received),
+            Event::Config(config) => self.reconfigure(*config),
+            Event::Shutdown => return false,
+        }
+        true
+    }
+
+    fn count_invalid(&mut self, key: &'static str, what: &str) {
+        self.counters.rejected += 1;
+        if let Some(suppressed) = self.throttle.allow(key) {
+            log::warn!("camrl_nav: {what} (stopping; {suppressed} similar suppressed)");
+        }
+    }
+
+    /// A message the node could not use replaces its input with an invalid one.
+    fn reject(&mut self, input: InputKind, reason: String, stamp_ns: Option<i64>, received: f64) {
+        let key = match input {
+            InputKind::Odom => "rejected_odom",
+            InputKind::Humans => "rejected_humans",
+            InputKind::Goal => "rejected_goal",
+        };
+        self.count_invalid(key, &format!("{input} message rejected: {reason}"));
+        // NOTE: the navigator has no "invalidate" call; a NaN input has the same effect
+        // (stored as invalid, planning stops until a valid message of that input).
+        let _ = match input {
+            InputKind::Odom => {
+                self.odom = None;
+                self.nav.set_odom(nan_odom(), received)
+            }
+            InputKind::Humans => {
+                self.humans.clear();
+                let invalid = HumansInput {
+                    stamp: f64::NAN,
+                    humans: Vec::new(),
+                };
+                self.nav.set_humans(invalid, received)
+            }
+            InputKind::Goal => {
+                self.goal = None;
+                let invalid = GoalInput {
+                    stamp: f64::NAN,
+                    x: f64::NAN,
+                    y: f64::NAN,
+                };
+                self.nav.set_goal(invalid, received)
+            }
+        };
+        self.rejections[slot(input)] = Some(reason);
+        if let Some(stamp_ns) = stamp_ns {
+            match input {
+                InputKind::Odom => self.pairing.odom = Some(stamp_ns),
+                InputKind::Humans => self.pairing.humans = Some(stamp_ns),
+                InputKind::Goal => return,
+            }
+            self.after_pair_input();
+        }
+    }
+
+    fn reconfigure(&mut self, config: NavNodeConfig) {
+        match self.nav.set_config(config.nav.clone()) {
+            Ok(()) => {
+                log::info!("camrl_nav: parameters updated: {:?}", config.nav);
+                self.config = config;
+            }
+            Err(e) => log::warn!("camrl_nav: parameter update refused: {e}"),
+        }
+    }
+
+    fn after_pair_input(&mut self) {
+        if !self.config.tick_on_input {
+            return;
+        }
+        if let Some(stamp_ns) = self.pairing.complete() {
+            self.pairing.decided = Some(stamp_ns);
+            let now = NavTime {
+                stamp: stamp_ns as f64 * 1e-9,
+                steady: self.steady(),
+            };
+            // The first pair may beat the first goal (different topics): wait for it.
+            if self.nav.input_ages(now).goal.is_none() && self.rejections[2].is_none() {
+                self.pairing.waiting_for_goal = Some(stamp_ns);
+            } else {
+                self.tick_pair(stamp_ns);
+            }
+        }
+    }
+
+    fn tick_pair(&mut self, stamp_ns: i64) {
+        self.tick(NavTime {
+            stamp: stamp_ns as f64 * 1e-9,
+            steady: self.steady(),
+        });
+    }
+
+    /// One decision and its publications.
+    fn tick(&mut self, now: NavTime) {
+        let out = self.nav.tick(now);
+        self.counters.decisions += 1;
+        self.planning_ms_max = self.planning_ms_max.max(out.planning_ms);
+        let command = match out.action {
+            TickAction::Command(c) => {
+                self.counters.commands += 1;
+                Some(c)
+            }
+            TickAction::Stop(c) => {
+                self.counters.stops += 1;
+                Some(c)
+            }
+            // Lockstep: the simulator waits for one command per step.
+            TickAction::Silent if self.config.tick_on_input => Some(Command::zero(now.stamp)),
+            TickAction::Silent => None,
+        };
+        if let Some(c) = command {
+            self.publish_cmd(&c);
+        }
+        let latency_ms = self
+            .humans_received
+            .map(|r| (self.steady() - r) * 1e3)
+            .filter(|_| command.is_some());
+        if self.config.publish_markers {
+            self.publish_markers(&out, now);
+        }
+        self.maybe_report(&out, now, latency_ms);
+    }
+
+    fn publish_cmd(&mut self, c: &Command) {
+        let result = match &self.outputs.cmd_vel {
+            CmdVelPublisher::Twist(p) => {
+                p.publish(twist_from_command(c)).map_err(|e| e.to_string())
+            }
+            CmdVelPublisher::Stamped(p) => p
+                .publish(twist_stamped_from_command(c, &self.config.base_frame))
+                .map_err(|e| e.to_string()),
+        };
+        if let Err(e) = result {
+            if let Some(n) = self.throttle.allow("publish_cmd_vel") {
+                log::error!("camrl_nav: cannot publish cmd_vel: {e} ({n} similar suppressed)");
+            }
+        }
+    }
+
+    fn publish_markers(&mut self, out: &TickOutput, now: NavTime) {
+        let scene = MarkerScene {
+            frame_id: &self.config.odom_frame,
+            stamp: time_from_secs(now.stamp),
+            robot: self
+                .odom
+                .map(|o| (o.position_odom(), self.config.nav.robot_radius)),
+            humans: &self.humans,
+            human_radius: self.config.nav.human_radius,
+            attention: &out.attention,
+            velocity_odom: out.velocity_odom,
+            goal: self
+                .goal
+                .map(|g| (g.position_odom(), self.config.nav.goal_tolerance)),
+        };
+        if let Err(e) = self.outputs.markers.publish(markers_msg(&scene)) {
+            if let Some(n) = self.throttle.allow("publish_markers") {
+                log::warn!("camrl_nav: cannot publish markers: {e} ({n} similar suppressed)");
+            }
+        }
+    }
+
+    fn maybe_report(&mut self, out: &TickOutput, now: NavTime, latency_ms: Option<f64>) {
+        let state = (
+            diagnostic_level(out.reason.as_ref()).0,
+            out.reason.as_ref().map_or("none", |r| r.label()),
+        );
+        let due = match self.last_report {
+            None => true,
+            Some(at) => now.steady - at >= self.config.diagnostics_period,
+        };
+        if !due && self.last_state == Some(state) {
+            return;
+        }
+        self.last_report = Some(now.steady);
+        self.last_state = Some(state);
+        let rejection = [InputKind::Odom, InputKind::Humans, InputKind::Goal]
+            .into_iter()
+            .find_map(|k| self.rejections[slot(k)].as_deref().map(|r| (k, r)));
+        let values = self.report_values(out, now, latency_ms);
+        let report = DiagnosticsReport {
+            name: &self.identity.status_name,
+            hardware_id: &self.identity.fqn,
+            stamp: time_from_secs(now.stamp),
+            reason: out.reason.as_ref(),
+            rejection,
+            values,
+        };
+        let msg = diagnostics_msg(&report);
+        self.planning_ms_max = 0.0;
+        if let Err(e) = self.outputs.diagnostics.publish(msg) {
+            if let Some(n) = self.throttle.allow("publish_diagnostics") {
+                log::warn!("camrl_nav: cannot publish diagnostics: {e} ({n} similar suppressed)");
+            }
+        }
+    }
+
+    fn report_values(
+        &self,
+        out: &TickOutput,
+        now: NavTime,
+        latency_ms: Option<f64>,
+    ) -> Vec<KeyValue> {
+        let ages = self.nav.input_ages(now);
+        let stopped = out.reason.is_some();
+        fn kv(key: &str, value: impl Into<String>) -> KeyValue {
+            KeyValue::new(key, value)
+        }
+        vec![
+            kv("state", if stopped { "stopped" } else { "commanding" }),
+            kv("reason", out.reason.as_ref().map_or("none", |r| r.label())),
+            age_value("odom_age_s", ages.odom),
+            age_value("humans_age_s", ages.humans),
+            age_value("goal_age_s", ages.goal),
+            kv("planning_ms", format!("{:.3}", out.planning_ms)),
+            kv("planning_ms_max", format!("{:.3}", self.planning_ms_max)),
+            kv(
+                "humans_to_cmd_ms",
+                latency_ms.map_or_else(|| "none".to_string(), |l| format!("{l:.3}")),
+            ),
+            kv("humans", self.humans.len().to_string()),
+            kv("attended", out.attention.len().to_string()),
+            kv("decisions", self.counters.decisions.to_string()),
+            kv("commands", self.counters.commands.to_string()),
+            kv("stops", self.counters.stops.to_string()),
+            kv("rejected_messages", self.counters.rejected.to_string()),
+            kv(
+                "dropped_messages",
+                self.dropped.load(Ordering::Relaxed).to_string(),
+            ),
+            kv("policy", self.nav.policy_name()),
+            kv("tick_on_input", self.config.tick_on_input.to_string()),
+            kv("use_sim_time", self.config.use_sim_time.to_string()),
+            kv("ros_time", format!("{:.3}", now.stamp)),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pairs_complete_once_per_equal_stamp() {
+        let mut p = Pairing {
+            odom: Some(5),
+            ..Pairing::default()
+        };
+        assert_eq!(p.complete(), None);
+        p.humans = Some(4);
+        assert_eq!(p.complete(), None);
+        p.humans = Some(5);
+        assert_eq!(p.complete(), Some(5));
+        p.decided = Some(5);
+        assert_eq!(p.complete(), None, "a repeated stamp is not a new step");
+        p.odom = Some(0);
+        p.humans = Some(0);
+        assert_eq!(
+            p.complete(),
+            Some(0),
+            "a reset to an earlier stamp is a new step"
+        );
+    }
+
+    #[test]
+    fn the_throttle_lets_one_message_per_period_through_and_counts_the_rest() {
+        let mut t = LogThrottle::new(Duration::from_secs(3600));
+        assert_eq!(t.allow("a"), Some(0));
+        assert_eq!(t.allow("a"), None);
+        assert_eq!(t.allow("a"), None);
+        assert_eq!(t.allow("b"), Some(0));
+        let mut t = LogThrottle::new(Duration::ZERO);
+        assert_eq!(t.allow("a"), Some(0));
+        assert_eq!(t.allow("a"), Some(0));
+    }
+}

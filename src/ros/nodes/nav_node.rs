@@ -1,0 +1,585 @@
+//! The `camrl_nav` node: tracked humans + odometry + goal in, `cmd_vel`, RViz markers and
+//! `/diagnostics` out, every decision by the pure [`Navigator`] (DESIGN §6).
+//!
+//! Topics (relative names resolve against the node namespace, then `-r` remapping):
+//!
+//! | topic | type | QoS | direction |
+//! |---|---|---|---|
+//! | `humans` (`input_format: tracked_humans`) | `camrl_msgs/TrackedHumanArray` | best effort, keep last 5 | in |
+//! | `people` (`input_format: people`) | `people_msgs/People` | best effort, keep last 5 | in |
+//! | `odom` | `nav_msgs/Odometry` | best effort, keep last 5 | in |
+//! | `goal_pose` | `geometry_msgs/PoseStamped` | reliable, keep last 10 | in |
+//! | `/clock` (`use_sim_time`) | `rosgraph_msgs/Clock` | best effort, keep last 1 | in |
+//! | `cmd_vel` | `geometry_msgs/Twist`, or `TwistStamped` (`enable_stamped_cmd_vel`) | reliable, keep last 1 | out |
+//! | `~/markers` (`publish_markers`) | `visualization_msgs/MarkerArray` | reliable, keep last 10 | out |
+//! | `/diagnostics` | `diagnostic_msgs/DiagnosticArray` | reliable, keep last 10 | out |
+//!
+//! How the node runs ([`NavNode::start`]):
+//! 1. [`NavNodeSetup`] resolves the identity and topics and turns the [`ParamSet`] of
+//!    [`NAV_PARAMS`] into a validated [`NavNodeConfig`];
+//! 2. the policy is built ([`build_policy`]: a model file, or ORCA) and handed to a
+//!    [`Navigator`];
+//! 3. the node, its publishers and subscriptions are created on the caller's
+//!    `ros2_client::Context`, the spinner and one async task per subscription are spawned on
+//!    the current tokio runtime, and the control thread (`nav_control.rs`) takes the
+//!    navigator and the publishers;
+//! 4. each subscription task converts its message (`convert.rs`), checks the frame, stamps the
+//!    steady receive time and hands it over without blocking; undecodable messages and wrong
+//!    frames become rejections (the robot stops);
+//! 5. [`NavNode::shutdown`] stops the tasks and the thread, drops the node and awaits the
+//!    spinner; the caller drops the context last.
+
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{sync_channel, SyncSender, TrySendError};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::{Duration, Instant};
+
+use ros2_client::{Context, Node, NodeOptions, ReadError, Subscription};
+use serde::de::DeserializeOwned;
+use tokio::task::JoinHandle;
+
+use super::super::convert::{check_frame, goal_input, humans_input, odom_input, people_input};
+use super::super::msgs::camrl_msgs::TrackedHumanArray;
+use super::super::msgs::diagnostic_msgs::DiagnosticArray;
+use super::super::msgs::geometry_msgs::{PoseStamped, Twist, TwistStamped};
+use super::super::msgs::nav_msgs::Odometry;
+use super::super::msgs::people_msgs::People;
+use super::super::msgs::visualization_msgs::MarkerArray;
+use super::super::nav_params::{
+    InputFormat, NavNodeConfig, NavParamsError, NavPolicyChoice, NAV_PARAMS,
+};
+use super::super::{
+    create_clock_subscription, create_publisher, create_subscription, follow_clock, new_node, qos,
+    NameError, NameResolver, NodeIdentity, ParamError, ParamSet, ParamValidator, ParamValue,
+    ParticipantError, RosArgs, RosArgsError, RosClock, TopicName, CLOCK_TOPIC,
+};
+use super::nav_control::{
+    CmdVelPublisher, Control, Event, Identity, LogThrottle, Outputs, LOG_PERIOD,
+};
+use crate::nav::{ConfigError, InputKind, Navigator};
+use crate::policy::{
+    LookaheadConfig, LookaheadConfigError, LookaheadPolicy, ModelError, ValueModel,
+};
+use crate::sim::{OrcaParams, OrcaRobot, Preset, RobotPolicy, SimConfig};
+
+/// The node's default base name.
+pub const NODE_NAME: &str = "camrl_nav";
+
+/// Capacity of the input → control channel; a full channel drops the newest message.
+const EVENT_QUEUE: usize = 256;
+
+/// Why the node could not start.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum NavNodeError {
+    /// Bad `--ros-args`.
+    #[error(transparent)]
+    Args(#[from] RosArgsError),
+    /// An invalid node or topic name.
+    #[error(transparent)]
+    Name(#[from] NameError),
+    /// The parameters are invalid.
+    #[error(transparent)]
+    Params(#[from] NavParamsError),
+    /// The model file cannot be used (the error names the file).
+    #[error("cannot load the model: {0}")]
+    Model(ModelError),
+    /// The lookahead rejected its configuration.
+    #[error("cannot build the learned policy: {0}")]
+    Lookahead(LookaheadConfigError),
+    /// The navigator rejected its configuration.
+    #[error("invalid navigation configuration: {0}")]
+    Nav(ConfigError),
+    /// DDS set-up failed.
+    #[error(transparent)]
+    Participant(#[from] ParticipantError),
+    /// The spinner could not be created.
+    #[error("cannot create the node's spinner: {0}")]
+    Spinner(String),
+    /// Not called from inside a tokio runtime.
+    #[error("NavNode::start must run inside a tokio runtime")]
+    NoRuntime,
+    /// The control thread could not be spawned.
+    #[error("cannot spawn the control thread: {0}")]
+    Thread(std::io::Error),
+}
+
+// Detail goes into the messages above, not a `source` chain, so that `{e}` says it all and
+// `{e:#}` does not repeat it.
+impl From<LookaheadConfigError> for NavNodeError {
+    fn from(e: LookaheadConfigError) -> Self {
+        NavNodeError::Lookahead(e)
+    }
+}
+
+impl From<ConfigError> for NavNodeError {
+    fn from(e: ConfigError) -> Self {
+        NavNodeError::Nav(e)
+    }
+}
+
+impl From<std::io::Error> for NavNodeError {
+    fn from(e: std::io::Error) -> Self {
+        NavNodeError::Thread(e)
+    }
+}
+
+impl From<ParamError> for NavNodeError {
+    fn from(e: ParamError) -> Self {
+        NavNodeError::Params(NavParamsError::Param(e))
+    }
+}
+
+/// The resolved topics of the node (absolute names, after remapping).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NavTopics {
+    /// `humans` or `people`, by `input_format`.
+    pub humans: TopicName,
+    /// `odom`.
+    pub odom: TopicName,
+    /// `goal_pose`.
+    pub goal_pose: TopicName,
+    /// `/clock`.
+    pub clock: TopicName,
+    /// `cmd_vel`.
+    pub cmd_vel: TopicName,
+    /// `~/markers`.
+    pub markers: TopicName,
+    /// `/diagnostics`.
+    pub diagnostics: TopicName,
+}
+
+impl NavTopics {
+    /// Resolves every topic with `names`.
+    pub fn resolve(names: &NameResolver, format: InputFormat) -> Result<Self, NameError> {
+        Ok(NavTopics {
+            humans: names.resolve(format.topic())?,
+            odom: names.resolve("odom")?,
+            goal_pose: names.resolve("goal_pose")?,
+            clock: names.resolve(CLOCK_TOPIC)?,
+            cmd_vel: names.resolve("cmd_vel")?,
+            markers: names.resolve("~/markers")?,
+            diagnostics: names.resolve("/diagnostics")?,
+        })
+    }
+}
+
+/// Everything the node needs before touching DDS: identity, topics, parameters, config.
+#[derive(Debug, Clone)]
+pub struct NavNodeSetup {
+    /// Namespace and name.
+    pub identity: NodeIdentity,
+    /// The resolved topics.
+    pub topics: NavTopics,
+    /// The merged parameters (declared on the node).
+    pub params: ParamSet,
+    /// The validated configuration of `params`.
+    pub config: NavNodeConfig,
+}
+
+impl NavNodeSetup {
+    /// From parsed `--ros-args`: `__ns`/`__node`, remapping, `--params-file` and `-p`
+    /// (default name [`NODE_NAME`] in `/`).
+    pub fn from_ros_args(args: &RosArgs) -> Result<Self, NavNodeError> {
+        let identity = args.node_identity("/", NODE_NAME)?;
+        let params = ParamSet::load(
+            NAV_PARAMS,
+            &identity.fully_qualified_name(),
+            &args.params_files,
+            &args.params,
+        )?;
+        Self::new(args.name_resolver(identity), params)
+    }
+
+    /// From a resolver (identity and remapping) and a parameter set of [`NAV_PARAMS`].
+    pub fn new(names: NameResolver, params: ParamSet) -> Result<Self, NavNodeError> {
+        let config = NavNodeConfig::try_from(&params)?;
+        Ok(NavNodeSetup {
+            identity: names.node().clone(),
+            topics: NavTopics::resolve(&names, config.input_format)?,
+            params,
+            config,
+        })
+    }
+
+    /// A node `name` in `namespace` without remapping, with the table's defaults and
+    /// `overrides`: the in-process form tests and benchmarks use.
+    pub fn with_overrides(
+        namespace: &str,
+        name: &str,
+        overrides: &[(&str, ParamValue)],
+    ) -> Result<Self, NavNodeError> {
+        let identity = NodeIdentity::new(namespace, name)?;
+        let params = super::super::nav_params::params_with(overrides)?;
+        Self::new(NameResolver::new(identity, Vec::new()), params)
+    }
+}
+
+/// The robot policy of `choice`: the model file's network in the one-step lookahead (with
+/// the reward of the preset it was trained on), or ORCA (RVO2 parameters of the `paper`
+/// preset, no safety space).
+pub fn build_policy(choice: &NavPolicyChoice) -> Result<Box<dyn RobotPolicy>, NavNodeError> {
+    match choice {
+        NavPolicyChoice::Orca => {
+            let orca = SimConfig::preset(Preset::Paper).orca;
+            Ok(Box::new(OrcaRobot::new(OrcaParams {
+                safety_space: 0.0,
+                ..orca
+            })))
+        }
+        NavPolicyChoice::Learned { model_path } => learned_policy(model_path),
+    }
+}
+
+fn learned_policy(path: &Path) -> Result<Box<dyn RobotPolicy>, NavNodeError> {
+    let (model, meta) = ValueModel::load(path).map_err(NavNodeError::Model)?;
+    log::info!(
+        "model {}: {:?}, preset {:?}, scenario {:?}, {} humans, {} IL + {} RL episodes, commit {:?}",
+        path.display(),
+        meta.architecture,
+        meta.preset,
+        meta.scenario,
+        meta.n_humans,
+        meta.il_episodes,
+        meta.rl_episodes,
+        meta.git_commit
+    );
+    let lookahead = LookaheadConfig::for_sim(&SimConfig::preset(meta.preset));
+    Ok(Box::new(LookaheadPolicy::new(Box::new(model), &lookahead)?))
+}
+
+/// A running `camrl_nav` node (see the module docs). Dropping it without
+/// [`NavNode::shutdown`] stops its tasks and thread but does not wait for them.
+pub struct NavNode {
+    setup: NavNodeSetup,
+    events: Option<SyncSender<Event>>,
+    control: Option<std::thread::JoinHandle<()>>,
+    tasks: Vec<JoinHandle<()>>,
+    spinner: Option<JoinHandle<()>>,
+    node: Option<Node>,
+}
+
+impl std::fmt::Debug for NavNode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NavNode")
+            .field("identity", &self.setup.identity)
+            .field("topics", &self.setup.topics)
+            .finish_non_exhaustive()
+    }
+}
+
+impl NavNode {
+    /// Builds the configured policy and starts the node on `context`. Call from inside a
+    /// tokio runtime (multi-threaded: the tasks must run while the caller waits).
+    pub fn start(context: &Context, setup: NavNodeSetup) -> Result<NavNode, NavNodeError> {
+        let policy = build_policy(&setup.config.policy)?;
+        Self::start_with_policy(context, setup, policy)
+    }
+
+    /// Starts the node with `policy` instead of the configured one.
+    pub fn start_with_policy(
+        context: &Context,
+        setup: NavNodeSetup,
+        policy: Box<dyn RobotPolicy>,
+    ) -> Result<NavNode, NavNodeError> {
+        let runtime = tokio::runtime::Handle::try_current().map_err(|_| NavNodeError::NoRuntime)?;
+        let config = setup.config.clone();
+        let nav = Navigator::new(config.nav.clone(), policy)?;
+        let (tx, rx) = sync_channel(EVENT_QUEUE);
+        let options = NodeOptions::new().enable_rosout(false);
+        let options = setup
+            .params
+            .declare_on(options)
+            .parameter_set_action(parameter_action(setup.params.clone(), tx.clone()));
+        let mut node = new_node(context, &setup.identity, options)?;
+        let topics = &setup.topics;
+        let cmd_vel = if config.enable_stamped_cmd_vel {
+            CmdVelPublisher::Stamped(create_publisher::<TwistStamped>(
+                &mut node,
+                &topics.cmd_vel,
+                &qos::COMMAND,
+            )?)
+        } else {
+            CmdVelPublisher::Twist(create_publisher::<Twist>(
+                &mut node,
+                &topics.cmd_vel,
+                &qos::COMMAND,
+            )?)
+        };
+        let outputs = Outputs {
+            cmd_vel,
+            markers: create_publisher::<MarkerArray>(&mut node, &topics.markers, &qos::RELIABLE)?,
+            diagnostics: create_publisher::<DiagnosticArray>(
+                &mut node,
+                &topics.diagnostics,
+                &qos::RELIABLE,
+            )?,
+        };
+        let clock = RosClock::new(config.use_sim_time);
+        let epoch = Instant::now();
+        let dropped = Arc::new(AtomicU64::new(0));
+        let inputs = Inputs {
+            tx: tx.clone(),
+            dropped: Arc::clone(&dropped),
+            epoch,
+            odom_frame: config.odom_frame.clone(),
+            base_frame: config.base_frame.clone(),
+        };
+        let mut tasks = Vec::new();
+        if config.use_sim_time {
+            let sub = create_clock_subscription(&mut node, &topics.clock)?;
+            tasks.push(runtime.spawn(follow_clock(sub, clock.clone())));
+        }
+        tasks.push(match config.input_format {
+            InputFormat::TrackedHumans => {
+                let sub = create_subscription::<TrackedHumanArray>(
+                    &mut node,
+                    &topics.humans,
+                    &qos::SENSOR_DATA,
+                )?;
+                runtime.spawn(inputs.clone().run(sub, InputKind::Humans, humans_event))
+            }
+            InputFormat::People => {
+                let sub =
+                    create_subscription::<People>(&mut node, &topics.humans, &qos::SENSOR_DATA)?;
+                runtime.spawn(inputs.clone().run(sub, InputKind::Humans, people_event))
+            }
+        });
+        let sub = create_subscription::<Odometry>(&mut node, &topics.odom, &qos::SENSOR_DATA)?;
+        tasks.push(runtime.spawn(inputs.clone().run(sub, InputKind::Odom, odom_event)));
+        let sub = create_subscription::<PoseStamped>(&mut node, &topics.goal_pose, &qos::RELIABLE)?;
+        tasks.push(runtime.spawn(inputs.run(sub, InputKind::Goal, goal_event)));
+
+        let spinner = node
+            .spinner()
+            .map_err(|e| NavNodeError::Spinner(e.to_string()))?;
+        let spinner = runtime.spawn(async move {
+            if let Err(e) = spinner.spin().await {
+                log::error!("camrl_nav spinner stopped: {e}");
+            }
+        });
+        let identity = Identity {
+            status_name: format!("{}: navigation", setup.identity.name()),
+            fqn: setup.identity.fully_qualified_name(),
+        };
+        let control = Control::new(nav, config, outputs, clock, epoch, identity, dropped);
+        let control = std::thread::Builder::new()
+            .name("camrl_nav control".into())
+            .spawn(move || control.run(rx))?;
+        log::info!(
+            "camrl_nav {} started: {} {} + {} + {} -> {}, markers {}, diagnostics {}{}",
+            setup.identity.fully_qualified_name(),
+            setup.config.input_format.topic(),
+            topics.humans,
+            topics.odom,
+            topics.goal_pose,
+            topics.cmd_vel,
+            topics.markers,
+            topics.diagnostics,
+            if setup.config.use_sim_time {
+                format!(", clock {}", topics.clock)
+            } else {
+                String::new()
+            }
+        );
+        Ok(NavNode {
+            setup,
+            events: Some(tx),
+            control: Some(control),
+            tasks,
+            spinner: Some(spinner),
+            node: Some(node),
+        })
+    }
+
+    /// The identity, topics and configuration the node runs with.
+    pub fn setup(&self) -> &NavNodeSetup {
+        &self.setup
+    }
+
+    /// Whether the control thread is still running.
+    pub fn is_running(&self) -> bool {
+        self.control.as_ref().is_some_and(|c| !c.is_finished())
+    }
+
+    /// Stops the subscription tasks and the control thread, drops the node and awaits its
+    /// spinner (at most 2 s). Drop the context after this.
+    pub async fn shutdown(mut self) {
+        for task in self.tasks.drain(..) {
+            task.abort();
+            let _ = task.await;
+        }
+        if let (Some(tx), Some(control)) = (self.events.take(), self.control.take()) {
+            // `send` waits for room; the control thread drains the queue quickly.
+            let joined = tokio::task::spawn_blocking(move || {
+                let _ = tx.send(Event::Shutdown);
+                control.join().is_ok()
+            })
+            .await;
+            if !matches!(joined, Ok(true)) {
+                log::error!("camrl_nav control thread ended abnormally");
+            }
+        }
+        drop(self.node.take());
+        if let Some(spinner) = self.spinner.take() {
+            if tokio::time::timeout(Duration::from_secs(2), spinner)
+                .await
+                .is_err()
+            {
+                log::warn!("camrl_nav spinner did not stop within 2 s");
+            }
+        }
+    }
+}
+
+impl Drop for NavNode {
+    fn drop(&mut self) {
+        for task in &self.tasks {
+            task.abort();
+        }
+        if let Some(tx) = self.events.take() {
+            let _ = tx.try_send(Event::Shutdown);
+        }
+    }
+}
+
+/// The `ros2 param set` action: the whole configuration is re-validated with the new value
+/// and then swapped in at once (STYLE §6), or the change is refused.
+fn parameter_action(params: ParamSet, tx: SyncSender<Event>) -> ParamValidator {
+    let current = Mutex::new(params);
+    Box::new(move |name, value| {
+        let value = ParamValue::try_from(value).map_err(|e| e.to_string())?;
+        let mut current = current.lock().unwrap_or_else(PoisonError::into_inner);
+        // ros2-client also runs the action for every declared value at node creation.
+        if current.get(name) == Some(&value) {
+            return Ok(());
+        }
+        let next = current
+            .with_update(name, value)
+            .map_err(|e| e.to_string())?;
+        let config = NavNodeConfig::try_from(&next).map_err(|e| e.to_string())?;
+        tx.try_send(Event::Config(Box::new(config)))
+            .map_err(|e| format!("control thread busy: {e}"))?;
+        *current = next;
+        Ok(())
+    })
+}
+
+/// What every subscription task shares.
+#[derive(Clone)]
+struct Inputs {
+    tx: SyncSender<Event>,
+    dropped: Arc<AtomicU64>,
+    epoch: Instant,
+    odom_frame: String,
+    base_frame: String,
+}
+
+type Convert<M> = fn(&Inputs, M, f64) -> Event;
+
+impl Inputs {
+    /// Takes every message of `sub`, converts it and hands it over, until the subscription
+    /// closes or the control thread is gone.
+    async fn run<M>(self, sub: Subscription<M>, input: InputKind, convert: Convert<M>)
+    where
+        M: DeserializeOwned + 'static,
+    {
+        let mut throttle = LogThrottle::new(LOG_PERIOD);
+        loop {
+            let taken = sub.async_take().await;
+            let received = self.epoch.elapsed().as_secs_f64();
+            let event = match taken {
+                Ok((msg, _info)) => convert(&self, msg, received),
+                Err(ReadError::Closed) => return,
+                Err(e) => {
+                    let transient = !matches!(e, ReadError::Deserialization { .. });
+                    if transient {
+                        // Not a sample: keep a failing reader from spinning.
+                        tokio::time::sleep(Duration::from_millis(50)).await;
+                    }
+                    Event::Rejected {
+                        input,
+                        reason: format!("undecodable message: {e}"),
+                        stamp_ns: None,
+                        received,
+                    }
+                }
+            };
+            match self.tx.try_send(event) {
+                Ok(()) => {}
+                Err(TrySendError::Full(_)) => {
+                    self.dropped.fetch_add(1, Ordering::Relaxed);
+                    if let Some(n) = throttle.allow("queue_full") {
+                        log::warn!(
+                            "camrl_nav: control thread behind, {input} message dropped ({n} more suppressed)"
+                        );
+                    }
+                }
+                Err(TrySendError::Disconnected(_)) => return,
+            }
+        }
+    }
+
+    fn rejected(input: InputKind, reason: String, stamp_ns: i64, received: f64) -> Event {
+        Event::Rejected {
+            input,
+            reason,
+            stamp_ns: Some(stamp_ns),
+            received,
+        }
+    }
+}
+
+fn humans_event(inputs: &Inputs, msg: TrackedHumanArray, received: f64) -> Event {
+    let stamp_ns = msg.header.stamp.to_nanos();
+    match check_frame("humans", &msg.header.frame_id, &inputs.odom_frame) {
+        Ok(()) => Event::Humans {
+            input: humans_input(&msg),
+            stamp_ns,
+            received,
+        },
+        Err(e) => Inputs::rejected(InputKind::Humans, e.to_string(), stamp_ns, received),
+    }
+}
+
+fn people_event(inputs: &Inputs, msg: People, received: f64) -> Event {
+    let stamp_ns = msg.header.stamp.to_nanos();
+    match check_frame("people", &msg.header.frame_id, &inputs.odom_frame) {
+        Ok(()) => Event::Humans {
+            input: people_input(&msg),
+            stamp_ns,
+            received,
+        },
+        Err(e) => Inputs::rejected(InputKind::Humans, e.to_string(), stamp_ns, received),
+    }
+}
+
+fn odom_event(inputs: &Inputs, msg: Odometry, received: f64) -> Event {
+    let stamp_ns = msg.header.stamp.to_nanos();
+    let frames = check_frame("odom", &msg.header.frame_id, &inputs.odom_frame)
+        .and_then(|()| check_frame("odom child", &msg.child_frame_id, &inputs.base_frame));
+    match frames {
+        Ok(()) => Event::Odom {
+            input: odom_input(&msg),
+            stamp_ns,
+            received,
+        },
+        Err(e) => Inputs::rejected(InputKind::Odom, e.to_string(), stamp_ns, received),
+    }
+}
+
+fn goal_event(inputs: &Inputs, msg: PoseStamped, received: f64) -> Event {
+    match check_frame("goal_pose", &msg.header.frame_id, &inputs.odom_frame) {
+        Ok(()) => Event::Goal {
+            input: goal_input(&msg),
+            received,
+        },
+        Err(e) => Inputs::rejected(
+            InputKind::Goal,
+            e.to_string(),
+            msg.header.stamp.to_nanos(),
+            received,
+        ),
+    }
+}
