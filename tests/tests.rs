@@ -2,6 +2,8 @@
 
 // Navigation core scenarios: stale/invalid/goal output rule, limits, frames, closed loop with the simulator.
 mod nav_core;
+// Paired comparison of two real evaluations (ORCA safety space 0 vs 0.15, 20 cases): pairing, counts, Wilcoxon vs a direct computation, `camrl compare`.
+mod eval_compare;
 // Training end to end on a tiny budget: loss, model file, resume.
 mod train_smoke;
 // ROS 2 over loopback DDS: Twist round trips camrl -> camrl and Cyclone DDS -> camrl on resolved topics (5 s timeouts).

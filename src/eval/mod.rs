@@ -4,13 +4,23 @@
 //! parallel and returns an [`EvalReport`]; [`metrics_table`] renders reports, and
 //! [`plot_trajectory`] draws one episode as the paper's Fig. 5.
 
+mod compare;
 mod plot;
 mod report;
 mod runner;
+mod wilcoxon;
 
+pub use compare::{
+    check_pairing, compare_reports, paired_samples, read_report, CompareError, Comparison,
+    ComparisonTable, MetricTest, PairedMetric,
+};
 pub use plot::{plot_curves, plot_trajectory, Panel, Series};
 pub use report::{metrics_table, EvalReport};
 pub use runner::{evaluate, EvalSpec, PolicyFactory};
+pub use wilcoxon::{
+    normal_cdf, wilcoxon, wilcoxon_differences, Alternative, PValueMethod, WilcoxonError,
+    WilcoxonMethod, WilcoxonOptions, WilcoxonResult,
+};
 
 /// Errors of the evaluation layer.
 #[derive(Debug, thiserror::Error)]

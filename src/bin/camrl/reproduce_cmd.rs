@@ -1,0 +1,314 @@
+//! `camrl reproduce --models DIR`: the paper's evaluation matrix, tables and Fig. 5 plots.
+//!
+//! 1. methods: `orca` always, and `cadrl`, `lstm_rl`, `sarl`, `cam_rl` where
+//!    `DIR/<name>.safetensors` exists (a missing one is skipped with a loud warning); every
+//!    policy is built once up front so that a broken model file fails before any evaluation;
+//! 2. worlds: Table 3 = circle and square crossing with 10 humans (the models were trained on
+//!    circle crossing with 10 humans), Table 4 = the same with 5 humans; `--cases` test cases
+//!    each (seeds 1000 + i, the paper: 500);
+//! 3. every (world, method) is evaluated with `eval::evaluate` and its report written to
+//!    `<out>/<method>_<scenario>_<n>h.json` (`--resume` reuses a report that matches);
+//! 4. Table 5: CAM-RL ("pair 1") against each other method on circle crossing with 10 humans,
+//!    one-sided `less`, z and p per metric;
+//! 5. Tables 3–5 are printed and written to `<out>/tables.md`; Fig. 5: one test case
+//!    (`--case`) of circle crossing with 10 humans is run by every method and drawn to
+//!    `<out>/fig5_<method>.png`.
+
+use crate::common::PolicyArgs;
+use crate::compare_cmd::write;
+use anyhow::{Context, Result};
+use camrl::eval::{
+    compare_reports, evaluate, metrics_table, plot_trajectory, read_report, ComparisonTable,
+    EvalError, EvalReport, EvalSpec, WilcoxonOptions,
+};
+use camrl::sim::{case_seed, run_episode, scenario, Phase, Preset, ScenarioKind, SimConfig};
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `camrl reproduce`.
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// Folder of the trained models: `cam_rl.safetensors`, `sarl.safetensors`,
+    /// `lstm_rl.safetensors`, `cadrl.safetensors` (any missing is skipped).
+    #[arg(long)]
+    models: PathBuf,
+    /// Test cases per (world, method) (the paper: 500).
+    #[arg(long, default_value_t = 500)]
+    cases: usize,
+    /// Output folder for the reports, `tables.md` and the Fig. 5 plots.
+    #[arg(long, default_value = "runs/reproduce")]
+    out: PathBuf,
+    /// Test case drawn for Fig. 5 (circle crossing, 10 humans).
+    #[arg(long, default_value_t = 0)]
+    case: usize,
+    /// Preset: `paper` or `crowdnav`.
+    #[arg(long, default_value = "paper")]
+    preset: Preset,
+    /// Humans react to the robot (default: the robot is invisible to them).
+    #[arg(long)]
+    visible: bool,
+    /// Safety space of the ORCA baseline robot, m.
+    #[arg(long, default_value_t = 0.0)]
+    orca_safety_space: f64,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Reuse a report already in `--out` when it holds exactly the requested cases.
+    #[arg(long)]
+    resume: bool,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// The learned methods, in the paper's order (Fig. 5 a–d), each read from `<name>.safetensors`.
+const LEARNED: [&str; 4] = ["cadrl", "lstm_rl", "sarl", "cam_rl"];
+
+/// The method every Table 5 row starts from.
+const PROPOSED: &str = "cam_rl";
+
+/// (table, scenario, humans) of the evaluation matrix.
+const WORLDS: [(u8, ScenarioKind, usize); 4] = [
+    (3, ScenarioKind::Circle, 10),
+    (3, ScenarioKind::Square, 10),
+    (4, ScenarioKind::Circle, 5),
+    (4, ScenarioKind::Square, 5),
+];
+
+/// Runs `camrl reproduce`.
+pub fn run(a: ReproduceArgs) -> Result<()> {
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let mut sim = SimConfig::preset(a.preset);
+    sim.robot_visible = a.visible;
+    let (methods, skipped) = methods(&a)?;
+    for p in &methods {
+        p.build(&sim)
+            .with_context(|| format!("building `{}`", p.policy))?;
+    }
+    let names: Vec<String> = methods.iter().map(PolicyArgs::display_name).collect();
+    log::info!(
+        "reproduce: methods {names:?}, {} cases per world, preset {}, output {}",
+        a.cases,
+        a.preset,
+        a.out.display()
+    );
+
+    let mut reports: Vec<EvalReport> = Vec::new();
+    for &(_, kind, humans) in &WORLDS {
+        for p in &methods {
+            let spec = EvalSpec {
+                sim: sim.clone(),
+                scenario: kind,
+                n_humans: humans,
+                phase: Phase::Test,
+                first_case: 0,
+                cases: a.cases,
+            };
+            let path = a
+                .out
+                .join(format!("{}_{kind}_{humans}h.json", p.display_name()));
+            reports.push(report_for(&a, &spec, p, &path)?);
+        }
+    }
+
+    let text = tables(&a, &reports, &skipped)?;
+    print!("{text}");
+    let plots = fig5(&a, &sim, &methods)?;
+    let mut md = text;
+    md.push_str(&format!(
+        "\n## Fig. 5 — test case {} (seed {}), circle crossing, 10 humans\n\n",
+        a.case,
+        case_seed(Phase::Test, a.case)
+    ));
+    for (name, path) in &plots {
+        md.push_str(&format!(
+            "- {name}: `{}`\n",
+            path.file_name().unwrap_or_default().to_string_lossy()
+        ));
+    }
+    let tables_path = a.out.join("tables.md");
+    write(&tables_path, &md)?;
+    eprintln!(
+        "tables written to {}; reports and plots in {}",
+        tables_path.display(),
+        a.out.display()
+    );
+    warn_skipped(&skipped, &a.models);
+    Ok(())
+}
+
+/// The methods to run (ORCA first) and the learned ones skipped for want of a model file.
+fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
+    if !a.models.is_dir() {
+        anyhow::bail!("--models {} is not a folder", a.models.display());
+    }
+    let mut methods = vec![PolicyArgs {
+        policy: "orca".into(),
+        model: None,
+        safety_space: a.orca_safety_space,
+    }];
+    let mut skipped = Vec::new();
+    for name in LEARNED {
+        let path = a.models.join(format!("{name}.safetensors"));
+        if path.is_file() {
+            methods.push(PolicyArgs {
+                policy: name.into(),
+                model: Some(path),
+                safety_space: a.orca_safety_space,
+            });
+        } else {
+            skipped.push(name.to_string());
+        }
+    }
+    warn_skipped(&skipped, &a.models);
+    Ok((methods, skipped))
+}
+
+/// Says loudly which methods were skipped (at the start and again at the end).
+fn warn_skipped(skipped: &[String], models: &Path) {
+    for name in skipped {
+        eprintln!(
+            "WARNING: no {} — `{name}` is SKIPPED in every table and plot",
+            models.join(format!("{name}.safetensors")).display()
+        );
+    }
+}
+
+/// Evaluates `p` on `spec` (or reuses the report at `path` under `--resume`) and writes it.
+fn report_for(
+    a: &ReproduceArgs,
+    spec: &EvalSpec,
+    p: &PolicyArgs,
+    path: &Path,
+) -> Result<EvalReport> {
+    let name = p.display_name();
+    if a.resume && path.is_file() {
+        match read_report(path) {
+            Ok(r) if matches(&r, spec, &name) => {
+                eprintln!("reusing {}", path.display());
+                return Ok(r);
+            }
+            Ok(_) => eprintln!("{} holds other cases; evaluating again", path.display()),
+            Err(e) => eprintln!("{e}; evaluating again"),
+        }
+    }
+    let factory = || {
+        p.build(&spec.sim)
+            .map_err(|e| EvalError::Policy(format!("{e:#}")))
+    };
+    let report = evaluate(spec, &name, &factory, a.threads, !a.quiet).with_context(|| {
+        format!(
+            "evaluating {name} on {} crossing with {} humans",
+            spec.scenario, spec.n_humans
+        )
+    })?;
+    report
+        .write_json(path)
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(report)
+}
+
+/// Whether `r` is the report of `name` on exactly the cases of `spec`.
+fn matches(r: &EvalReport, spec: &EvalSpec, name: &str) -> bool {
+    let seeds: Vec<u64> = (spec.first_case..spec.first_case + spec.cases)
+        .map(|i| case_seed(spec.phase, i))
+        .collect();
+    r.policy == name
+        && r.scenario == spec.scenario
+        && r.n_humans == spec.n_humans
+        && r.preset == spec.sim.preset
+        && r.phase == spec.phase
+        && r.seeds == seeds
+}
+
+/// Tables 3, 4 and 5 as Markdown.
+fn tables(a: &ReproduceArgs, reports: &[EvalReport], skipped: &[String]) -> Result<String> {
+    let mut s = format!(
+        "# CAM-RL evaluation matrix\n\n{} test cases per row (seeds 1000 + i), preset `{}`, models from `{}`.\n",
+        a.cases,
+        a.preset,
+        a.models.display()
+    );
+    if !skipped.is_empty() {
+        s.push_str(&format!(
+            "\n**Skipped (no model file): {}.**\n",
+            skipped.join(", ")
+        ));
+    }
+    let pick = |table: u8| -> Vec<&EvalReport> {
+        let worlds: Vec<_> = WORLDS.iter().filter(|w| w.0 == table).collect();
+        worlds
+            .iter()
+            .flat_map(|&&(_, kind, humans)| {
+                reports
+                    .iter()
+                    .filter(move |r| r.scenario == kind && r.n_humans == humans)
+            })
+            .collect()
+    };
+    s.push_str(&format!(
+        "\n## Table 3 — trained on circle crossing with 10 humans, tested on circle and square crossing with 10 \
+         humans\n\n{}",
+        metrics_table(&pick(3))
+    ));
+    s.push_str(&format!(
+        "\n## Table 4 — circle and square crossing with 5 humans\n\n{}",
+        metrics_table(&pick(4))
+    ));
+    s.push_str("\n## Table 5 — Wilcoxon signed-rank test, CAM-RL vs each baseline, circle crossing, 10 humans\n\n");
+    let circle10: Vec<&EvalReport> = reports
+        .iter()
+        .filter(|r| r.scenario == ScenarioKind::Circle && r.n_humans == 10)
+        .collect();
+    match circle10.iter().find(|r| r.policy == PROPOSED) {
+        None => s.push_str(&format!(
+            "**Skipped: no `{PROPOSED}` model, nothing to compare against.**\n"
+        )),
+        Some(first) => {
+            let mut table = ComparisonTable::default();
+            for other in circle10.iter().filter(|r| r.policy != PROPOSED) {
+                table
+                    .comparisons
+                    .push(compare_reports(first, other, &WilcoxonOptions::paper())?);
+            }
+            s.push_str(&table.hypothesis_note());
+            s.push('\n');
+            s.push_str(&table.to_markdown());
+            s.push('\n');
+            s.push_str(&table.details_markdown());
+        }
+    }
+    Ok(s)
+}
+
+/// Runs test case `a.case` of circle crossing with 10 humans with every method and plots it.
+fn fig5(
+    a: &ReproduceArgs,
+    sim: &SimConfig,
+    methods: &[PolicyArgs],
+) -> Result<Vec<(String, PathBuf)>> {
+    let seed = case_seed(Phase::Test, a.case);
+    let mut out = Vec::new();
+    for p in methods {
+        let name = p.display_name();
+        let mut world = scenario::generate(ScenarioKind::Circle, sim, 10, seed);
+        let mut policy = p.build(sim)?;
+        let (rec, traj) = run_episode(&mut world, sim, policy.as_mut(), a.case, seed, true)
+            .with_context(|| format!("{name} on case {}", a.case))?;
+        let traj = traj.context("run_episode returned no trajectory although asked for one")?;
+        let title = format!(
+            "{name} — circle crossing, 10 humans, case {} (seed {seed}): {} in {:.2} s",
+            a.case, rec.outcome, rec.time
+        );
+        let path = a.out.join(format!("fig5_{name}.png"));
+        plot_trajectory(&traj, &title, &path, 4)?;
+        println!(
+            "Fig. 5 {name}: {} after {:.2} s -> {}",
+            rec.outcome,
+            rec.time,
+            path.display()
+        );
+        out.push((name, path));
+    }
+    Ok(out)
+}
