@@ -569,6 +569,14 @@ mod tests {
         Ref("perm8", Asy, true, TwoSided, P::Asymptotic, 12.0, -0.25630729731502827, 0.7977135629736372),
         Ref("perm8", Asy, true, Less, P::Asymptotic, 12.0, -0.25630729731502827, 0.3988567814868186),
         Ref("perm8", Asy, true, Greater, P::Asymptotic, 12.0, -0.4271788288583805, 0.6653754598201896),
+        // ties10 / ties20: ties but no zeros (`wilcoxon(d)`): permutation test for n ≤ 13, else normal.
+        Ref("ties10", Auto, false, TwoSided, P::Permutation, 18.5, NAN, 0.388671875),
+        Ref("ties10", Auto, false, Less, P::Permutation, 36.5, NAN, 0.8193359375),
+        Ref("ties10", Auto, false, Greater, P::Permutation, 36.5, NAN, 0.1943359375),
+        Ref("ties10", Asy, false, Greater, P::Asymptotic, 36.5, 0.9185586535436918, 0.17916323337444012),
+        Ref("ties20", Auto, false, TwoSided, P::Asymptotic, 64.5, -1.5122365995234694, 0.1304736833448406),
+        Ref("ties20", Auto, false, Less, P::Asymptotic, 145.5, 1.5122365995234694, 0.9347631583275797),
+        Ref("ties20", Auto, false, Greater, P::Asymptotic, 145.5, 1.5122365995234694, 0.0652368416724203),
         // binary30: success 1/0 per case as in Table 5; 19 zeros, all |d| tied.
         Ref("binary30", Auto, false, TwoSided, P::Asymptotic, 12.0, -2.1105794120443453, 0.034808478811867126),
         Ref("binary30", Auto, false, Less, P::Asymptotic, 54.0, 2.1105794120443453, 0.9825957605940664),
@@ -603,6 +611,12 @@ mod tests {
             "ties_zeros20" => (
                 (1..=20).map(f64::from).collect(),
                 vec![3., 2., 1., 6., 5., 8., 5., 10., 7., 12., 11., 16., 9., 16., 18., 16., 20., 15., 22., 23.],
+            ),
+            // Differences only: y = 0.
+            "ties10" => (vec![1., 1., 2., -3., 4., -4., 5., 6., -7., 8.], vec![0.0; 10]),
+            "ties20" => (
+                vec![1., 1., 2., -3., 4., -4., 5., 6., -7., 8., 9., -10., 11., 12., -13., 14., 15., 16., -17., 18.],
+                vec![0.0; 20],
             ),
             "perm8" => (vec![1., 2., 3., 4., 5., 6., 7., 8.], vec![2., 1., 5., 2., 7., 6., 4., 11.]),
             "binary30" => (
