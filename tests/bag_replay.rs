@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
 use camrl::bag::{
-    record_episode, replay, BagError, BagMessage, BagReader, BagWriter, ReadOptions, RecordConfig,
-    RecordSummary, ReplayConfig, WriterOptions,
+    record_episode, replay, BagError, BagMessage, BagReader, BagWriter, ChunkCompression,
+    ReadOptions, RecordConfig, RecordSummary, ReplayConfig, WriterOptions,
 };
 use camrl::geometry::Vec2;
 use camrl::nav::{NavConfig, Navigator};
@@ -340,6 +340,47 @@ fn truncated_and_corrupt_bags_give_clear_errors_and_never_panic() {
         BagReader::open(tmp.path().join("missing")),
         Err(BagError::Io { .. })
     ));
+}
+
+#[test]
+fn compressed_bags_read_the_same_and_survive_damage() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (plain, _, _) = record(tmp.path());
+    let plain = BagReader::open(plain).unwrap();
+    let messages = |bag: &BagReader| -> Vec<(String, u64, Vec<u8>)> {
+        bag.all_messages()
+            .map(|m| (m.topic().to_string(), m.log_time(), m.data().to_vec()))
+            .collect()
+    };
+    for compression in [ChunkCompression::Zstd, ChunkCompression::Lz4] {
+        let (cfg, mut world, seed) = world();
+        let dir = tmp.path().join(format!("{compression:?}"));
+        let mut config = RecordConfig::default();
+        config.writer.compression = compression;
+        let mut orca = OrcaRobot::new(cfg.orca);
+        record_episode(&dir, &mut world, &cfg, &mut orca, 0, seed, &config).unwrap();
+        let bag = BagReader::open(&dir).unwrap();
+        assert_eq!(messages(&bag), messages(&plain), "{compression:?}");
+        // Damage the compressed stream: errors, never a panic or a runaway allocation.
+        let bytes = std::fs::read(mcap_file(&dir)).unwrap();
+        let file = tmp.path().join("damaged.mcap");
+        let chunk = first_record(&bytes, 0x06);
+        for at in (chunk..chunk + 2000.min(bytes.len() - chunk)).step_by(7) {
+            let mut damaged = bytes.clone();
+            damaged[at] ^= 0xff;
+            std::fs::write(&file, &damaged).unwrap();
+            if let Ok(bag) = BagReader::open(&file) {
+                bag.all_messages().for_each(|m| drop(m.decode()));
+            }
+        }
+        for cut in (0..bytes.len()).step_by(61) {
+            std::fs::write(&file, &bytes[..cut]).unwrap();
+            assert!(
+                BagReader::open(&file).is_err(),
+                "{compression:?} cut at {cut}"
+            );
+        }
+    }
 }
 
 #[test]

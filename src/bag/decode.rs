@@ -19,8 +19,9 @@ pub enum BagMessage {
     TrackedHumans(TrackedHumanArray),
     /// `people_msgs/msg/People` (`people`).
     People(People),
-    /// `nav_msgs/msg/Odometry` (`odom`).
-    Odometry(Odometry),
+    /// `nav_msgs/msg/Odometry` (`odom`), boxed: its two covariances make it ten times larger
+    /// than the other variants.
+    Odometry(Box<Odometry>),
     /// `geometry_msgs/msg/PoseStamped` (`goal_pose`).
     PoseStamped(PoseStamped),
     /// `geometry_msgs/msg/Twist` (`cmd_vel`).
@@ -67,7 +68,7 @@ impl BagMessage {
     pub fn decode(type_name: &str, data: &[u8]) -> Option<Result<BagMessage, MsgError>> {
         try_as(type_name, data, BagMessage::TrackedHumans)
             .or_else(|| try_as(type_name, data, BagMessage::People))
-            .or_else(|| try_as(type_name, data, BagMessage::Odometry))
+            .or_else(|| try_as(type_name, data, |o| BagMessage::Odometry(Box::new(o))))
             .or_else(|| try_as(type_name, data, BagMessage::PoseStamped))
             .or_else(|| try_as(type_name, data, BagMessage::Twist))
             .or_else(|| try_as(type_name, data, BagMessage::TwistStamped))

@@ -44,6 +44,7 @@ mod metadata;
 mod reader;
 mod record;
 mod replay;
+mod scan;
 mod writer;
 
 use std::fmt;
@@ -142,7 +143,7 @@ pub enum BagError {
         /// The topic.
         topic: String,
         /// The codec's error.
-        source: crate::ros::MsgError,
+        source: Box<crate::ros::MsgError>,
     },
     /// Not an MCAP file (bad magic bytes).
     #[error("{}: not an MCAP file", path.display())]
@@ -233,7 +234,7 @@ pub enum BagError {
         /// Its log time, ns.
         log_time: u64,
         /// The codec's error.
-        source: crate::ros::MsgError,
+        source: Box<crate::ros::MsgError>,
     },
     /// A time that cannot be a bag timestamp (negative or non-finite), s.
     #[error("time {time} s cannot be a bag timestamp (must be finite and ≥ 0)")]

@@ -19,18 +19,14 @@
 //! Performance note: files are read whole into memory and messages kept decoded-lazily as
 //! bytes (about twice the file size); fine for the minutes-long bags of this project.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::decode::BagMessage;
 use super::metadata::{BagMetadata, METADATA_FILE};
+use super::scan::{ChannelInfo, Scan, StoredMessage};
 use super::{BagError, MessageLocation};
 use crate::ros::{from_cdr, RosMessage};
-
-/// MCAP magic bytes (start and end of a file).
-const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
-/// Largest decompressed chunk accepted, bytes (a larger size field is corruption).
-const MAX_CHUNK: u64 = 1 << 30;
 
 /// How strictly a bag is read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -55,26 +51,6 @@ pub struct TopicInfo {
     pub offered_qos_profiles: String,
     /// The channel's `topic_type_hash` (RIHS01), empty when absent.
     pub type_hash: String,
-}
-
-#[derive(Debug, Clone, PartialEq, Eq)]
-struct ChannelInfo {
-    topic: String,
-    type_name: String,
-    encoding: String,
-    metadata: BTreeMap<String, String>,
-}
-
-#[derive(Debug)]
-struct StoredMessage {
-    channel: usize,
-    file: usize,
-    offset: u64,
-    chunk_record: Option<usize>,
-    sequence: u32,
-    log_time: u64,
-    publish_time: u64,
-    data: Vec<u8>,
 }
 
 /// Where and why a truncated file stopped being read ([`ReadOptions::allow_truncated`]).
@@ -176,7 +152,7 @@ impl<'a> MessageView<'a> {
             topic: self.topic().to_string(),
             location: self.location(),
             log_time: self.log_time(),
-            source,
+            source: Box::new(source),
         }
     }
 
@@ -405,261 +381,4 @@ fn bag_files(path: &Path) -> Result<(Option<BagMetadata>, Vec<PathBuf>), BagErro
         });
     }
     Ok((None, files))
-}
-
-/// What the walk over the files collects.
-#[derive(Default)]
-struct Scan {
-    channels: Vec<ChannelInfo>,
-    messages: Vec<StoredMessage>,
-    truncations: Vec<Truncation>,
-    /// Per file: schema id → (name, encoding).
-    schemas: HashMap<u16, String>,
-    /// Per file: channel id → index in `channels`.
-    channel_ids: HashMap<u16, usize>,
-}
-
-/// Where a record is, for errors and [`MessageLocation`].
-#[derive(Clone, Copy)]
-struct At<'p> {
-    path: &'p Path,
-    file: usize,
-    offset: u64,
-    chunk_record: Option<usize>,
-}
-
-impl At<'_> {
-    fn corrupt(&self, reason: impl std::fmt::Display) -> BagError {
-        let inside = match self.chunk_record {
-            Some(i) => format!(" (record {i} of its chunk)"),
-            None => String::new(),
-        };
-        BagError::Corrupt {
-            path: self.path.to_path_buf(),
-            offset: self.offset,
-            reason: format!("{reason}{inside}"),
-        }
-    }
-}
-
-fn truncated(path: &Path, offset: usize, what: &str, needed: u64, available: usize) -> BagError {
-    BagError::Truncated {
-        path: path.to_path_buf(),
-        offset: offset as u64,
-        what: what.to_string(),
-        needed,
-        available: available as u64,
-    }
-}
-
-fn record_name(op: u8) -> &'static str {
-    match op {
-        0x01 => "header",
-        0x02 => "footer",
-        0x03 => "schema",
-        0x04 => "channel",
-        0x05 => "message",
-        0x06 => "chunk",
-        0x07 => "message index",
-        0x08 => "chunk index",
-        0x09 => "attachment",
-        0x0A => "attachment index",
-        0x0B => "statistics",
-        0x0C => "metadata",
-        0x0D => "metadata index",
-        0x0E => "summary offset",
-        0x0F => "data end",
-        _ => "record",
-    }
-}
-
-impl Scan {
-    /// Walks one file (module docs, stage 2).
-    fn file(&mut self, path: &Path, file: usize, data: &[u8]) -> Result<(), BagError> {
-        self.schemas.clear();
-        self.channel_ids.clear();
-        if data.len() < MAGIC.len() || &data[..MAGIC.len()] != MAGIC {
-            if MAGIC.starts_with(data) {
-                return Err(truncated(path, 0, "magic", 8, data.len()));
-            }
-            return Err(BagError::NotMcap {
-                path: path.to_path_buf(),
-            });
-        }
-        let mut pos = MAGIC.len();
-        loop {
-            let available = data.len() - pos;
-            if available < 9 {
-                let what = if available == 0 {
-                    "footer (the file ends without one)"
-                } else {
-                    "record header"
-                };
-                return Err(truncated(path, pos, what, 9, available));
-            }
-            let op = data[pos];
-            let mut len_bytes = [0u8; 8];
-            len_bytes.copy_from_slice(&data[pos + 1..pos + 9]);
-            let len = u64::from_le_bytes(len_bytes);
-            let body_start = pos + 9;
-            if len > (data.len() - body_start) as u64 {
-                return Err(truncated(
-                    path,
-                    pos,
-                    record_name(op),
-                    len,
-                    data.len() - body_start,
-                ));
-            }
-            let end = body_start + len as usize;
-            let body = &data[body_start..end];
-            let at = At {
-                path,
-                file,
-                offset: pos as u64,
-                chunk_record: None,
-            };
-            if pos == MAGIC.len() && op != 0x01 {
-                return Err(at.corrupt("the first record is not a header"));
-            }
-            match op {
-                0x02 => {
-                    if data.len() - end < MAGIC.len() {
-                        return Err(truncated(path, end, "end magic", 8, data.len() - end));
-                    }
-                    if &data[end..end + MAGIC.len()] != MAGIC {
-                        return Err(at.corrupt("bad magic after the footer"));
-                    }
-                    return Ok(());
-                }
-                0x01 | 0x03 | 0x04 | 0x05 => {
-                    let record = mcap::parse_record(op, body).map_err(|e| at.corrupt(e))?;
-                    self.record(record, at)?;
-                }
-                0x06 => self.chunk(&data[pos..end], body, at)?,
-                _ => {}
-            }
-            pos = end;
-        }
-    }
-
-    /// One chunk: `record` is the whole top-level record, `body` its body.
-    fn chunk(&mut self, record: &[u8], body: &[u8], at: At<'_>) -> Result<(), BagError> {
-        use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
-        let parsed = mcap::parse_record(0x06, body).map_err(|e| at.corrupt(e))?;
-        let mcap::records::Record::Chunk { header, data } = parsed else {
-            return Err(at.corrupt("not a chunk"));
-        };
-        let plausible = if header.compression.is_empty() {
-            header.uncompressed_size == data.len() as u64
-        } else {
-            header.uncompressed_size <= MAX_CHUNK
-        };
-        if !plausible {
-            return Err(at.corrupt(format!(
-                "chunk claims {} uncompressed bytes for {} stored ({})",
-                header.uncompressed_size,
-                data.len(),
-                if header.compression.is_empty() {
-                    "uncompressed"
-                } else {
-                    &header.compression
-                }
-            )));
-        }
-        // NOTE: the record length limit bounds every buffer by the chunk's own (checked)
-        // size, so a corrupt length inside a compressed chunk cannot allocate more.
-        let options = LinearReaderOptions::default()
-            .with_skip_start_magic(true)
-            .with_skip_end_magic(true)
-            .with_validate_chunk_crcs(true)
-            .with_record_length_limit(header.uncompressed_size.max(64) as usize);
-        let mut reader = LinearReader::new_with_options(options);
-        let mut input = record;
-        let mut index = 0;
-        while let Some(event) = reader.next_event() {
-            let inner = At {
-                chunk_record: Some(index),
-                ..at
-            };
-            match event.map_err(|e| inner.corrupt(e))? {
-                LinearReadEvent::ReadRequest(need) => {
-                    let n = need.min(input.len());
-                    reader.insert(n).copy_from_slice(&input[..n]);
-                    reader.notify_read(n);
-                    input = &input[n..];
-                }
-                LinearReadEvent::Record { data, opcode } => {
-                    index += 1;
-                    if matches!(opcode, 0x03..=0x05) {
-                        let parsed = mcap::parse_record(opcode, data)
-                            .map_err(|e| inner.corrupt(e))?
-                            .into_owned();
-                        self.record(parsed, inner)?;
-                    }
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn record(&mut self, record: mcap::records::Record<'_>, at: At<'_>) -> Result<(), BagError> {
-        use mcap::records::Record;
-        match record {
-            Record::Header(h) => {
-                if h.profile != "ros2" {
-                    log::warn!(
-                        "{}: MCAP profile `{}`, not `ros2`",
-                        at.path.display(),
-                        h.profile
-                    );
-                }
-            }
-            Record::Schema { header, .. } => {
-                if header.id == 0 {
-                    return Err(at.corrupt("schema id 0"));
-                }
-                self.schemas.insert(header.id, header.name);
-            }
-            Record::Channel(c) => {
-                let type_name = match c.schema_id {
-                    0 => String::new(),
-                    id => self.schemas.get(&id).cloned().ok_or_else(|| {
-                        at.corrupt(format!("channel {} on unknown schema {id}", c.topic))
-                    })?,
-                };
-                let info = ChannelInfo {
-                    topic: c.topic,
-                    type_name,
-                    encoding: c.message_encoding,
-                    metadata: c.metadata,
-                };
-                let index = match self.channels.iter().position(|x| *x == info) {
-                    Some(i) => i,
-                    None => {
-                        self.channels.push(info);
-                        self.channels.len() - 1
-                    }
-                };
-                self.channel_ids.insert(c.id, index);
-            }
-            Record::Message { header, data } => {
-                let channel = *self.channel_ids.get(&header.channel_id).ok_or_else(|| {
-                    at.corrupt(format!("message on unknown channel {}", header.channel_id))
-                })?;
-                self.messages.push(StoredMessage {
-                    channel,
-                    file: at.file,
-                    offset: at.offset,
-                    chunk_record: at.chunk_record,
-                    sequence: header.sequence,
-                    log_time: header.log_time,
-                    publish_time: header.publish_time,
-                    data: data.into_owned(),
-                });
-            }
-            _ => {}
-        }
-        Ok(())
-    }
 }

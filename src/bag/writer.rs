@@ -260,7 +260,7 @@ impl BagWriter {
         }
         let data = to_cdr(msg).map_err(|source| BagError::Encode {
             topic: entry.name.clone(),
-            source,
+            source: Box::new(source),
         })?;
         self.write_cdr(topic, time_ns, time_ns, &data)
     }
