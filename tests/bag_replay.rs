@@ -571,6 +571,8 @@ fn committed_sample_bag_replays_through_the_navigator() {
         .collect();
     assert!(
         a == b,
-        "the sample bag differs from a fresh recording of the same case"
+        "the sample bag differs from a fresh recording of the same case; if the simulator \
+         changed on purpose, re-record it: camrl record-sim --out {SAMPLE_BAG} --scenario circle \
+         --humans 5 --case 0 --force"
     );
 }
