@@ -14,17 +14,25 @@
 //! 6. λ = Σ_i β_i ⊙ α_i (eq. 12), 0 when a state has no humans;
 //! 7. V = χ_v([λ ; r_o]), MLP 4H → 150 → 100 → 100 → 1 with ReLU between layers (eq. 13).
 //!
-//! Performance note: the whole forward is ≈ 9 tensor ops per human step plus ≈ 30 fixed ops;
-//! `benches/decision.rs` measures one 81-action decision.
+//! Two paths compute the same function:
+//! - with gradients enabled (training): tensor ops only, so autograd sees everything
+//!   ([`BiGru::forward`], ≈ 9 tensor ops per human step);
+//! - under `tch::no_grad` on CPU (lookahead, TD targets, evaluation): [`CamRl::infer`] keeps
+//!   the matrix products in libtorch but fuses every elementwise stage (GRU gates, κ, the
+//!   softmax weights, λ, attention) into single passes over host buffers.
+//!
+//! They agree within float rounding (tested to 1e-5). Performance note: `benches/decision.rs`
+//! measures one 81-action decision.
 //!
 //! Variable names (the model file's tensor names): `human_gru.{w_ih,w_hh,b_ih,b_hh}_{fwd,bwd}`,
 //! `robot_gru.{w_ih,b_ih,b_hh}`, `psi_hr.{i}.{weight,bias}`, `chi_v.{i}.{weight,bias}` and, for
 //! the scalar ablation only, `attention_score.{i}.{weight,bias}`.
 
-use super::gru::{BiGru, ZeroStateGruCell};
+use super::gru::{exp_f32, host, with_best_simd, BiGru, GruScratch, ZeroStateGruCell};
 use super::{NetKind, StateBatch, ValueNet, HUMAN_DIM, ROBOT_DIM};
 use serde::{Deserialize, Serialize};
-use tch::{nn, Kind, Tensor};
+use std::cell::RefCell;
+use tch::{nn, Device, Kind, TchError, Tensor};
 
 /// How the attention weights α are formed (eq. 11).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -130,6 +138,29 @@ impl Mlp {
         Mlp { layers }
     }
 
+    /// Feature-major: `[in, M]` → `[out, M]` (W x + b per column), for the fused path. With
+    /// `last_bias` false the last layer's bias is left out (the caller adds it where cheaper).
+    fn forward_fm(&self, x: &Tensor, last_bias: bool) -> Result<Tensor, TchError> {
+        let last = self.layers.len().saturating_sub(1);
+        let mut y = x.shallow_clone();
+        for (i, (w, b)) in self.layers.iter().enumerate() {
+            if i < last {
+                y = b.f_unsqueeze(1)?.f_addmm(w, &y)?;
+                let _ = y.f_relu_()?;
+            } else if last_bias {
+                y = b.f_unsqueeze(1)?.f_addmm(w, &y)?;
+            } else {
+                y = w.f_mm(&y)?;
+            }
+        }
+        Ok(y)
+    }
+
+    /// The last layer's bias.
+    fn last_bias(&self) -> Option<&Tensor> {
+        self.layers.last().map(|(_, b)| b)
+    }
+
     /// `[M, in]` → `[M, out]`.
     fn forward(&self, x: &Tensor) -> Tensor {
         let last = self.layers.len().saturating_sub(1);
@@ -154,18 +185,38 @@ pub struct CamRl {
     chi_v: Mlp,
     /// The scalar ablation's score MLP (`None` for per-feature attention).
     score: Option<Mlp>,
+    /// Host buffers of the fused no-grad path, reused between calls.
+    scratch: RefCell<Host>,
 }
 
 /// What the crowd branch produces for a batch with N ≥ 1.
 struct Crowd {
     /// `[B, 2H]` λ.
     lambda: Tensor,
-    /// `[N, B, 2H]` (per feature) or `[N, B, 1]` (scalar) attention, 0 on padding.
-    alpha: Tensor,
+    /// `[N, B, F]` unnormalised attention weights (F = 2H per feature, 1 scalar), 0 on padding.
+    weights: Tensor,
+    /// `[B, F]` Σ_i of `weights` (clamped away from 0).
+    total: Tensor,
 }
 
-/// Fill value of padded logits before the softmax: like −∞, exp underflows to exactly 0, but a
-/// state with only padding stays finite (uniform, then zeroed by the mask) instead of NaN.
+impl Crowd {
+    /// α `[N, B, F]`: sums to one over the real humans of each state, per feature.
+    #[cfg(test)]
+    fn alpha(&self) -> Tensor {
+        &self.weights / self.total.unsqueeze(0)
+    }
+
+    /// Per-human attention `[B, N]`: the mean of α over its features.
+    fn attention(&self) -> Tensor {
+        (&self.weights * self.total.reciprocal().unsqueeze(0))
+            .mean_dim(-1, false, Kind::Float)
+            .transpose(0, 1)
+    }
+}
+
+/// Fill value of padded scores (scalar ablation) before the max subtraction: a state with only
+/// padding keeps a finite maximum (where −∞ would give −∞ − (−∞) = NaN); the mask then zeroes
+/// its weights.
 const MASKED_LOGIT: f64 = f32::MIN as f64;
 
 impl CamRl {
@@ -189,6 +240,7 @@ impl CamRl {
             psi_hr: Mlp::new(&(p / "psi_hr"), 2 * h, &cfg.interaction_dims, 2 * h),
             chi_v: Mlp::new(&(p / "chi_v"), 4 * h, &cfg.value_dims, 1),
             score,
+            scratch: RefCell::new(Host::default()),
         }
     }
 
@@ -210,8 +262,7 @@ impl CamRl {
             )
         } else {
             let crowd = self.crowd(batch, &r_o);
-            let attention = with_attention
-                .then(|| crowd.alpha.mean_dim(-1, false, Kind::Float).transpose(0, 1));
+            let attention = with_attention.then(|| crowd.attention());
             (crowd.lambda, attention)
         };
         let value = self
@@ -234,21 +285,35 @@ impl CamRl {
         let kappa = h_o * r_o.unsqueeze(0);
         let flat = kappa.view([n * b, two_h]);
         let beta = self.psi_hr.forward(&flat).view([n, b, two_h]);
-        let logits = match &self.score {
-            None => kappa,
-            Some(mlp) => mlp.forward(&flat).view([n, b, 1]),
+        // α = w / Σ_i w with w = exp(logit), 0 on padding (masking by multiplication is the
+        // −∞ fill, exactly). Per feature, κ ∈ (−1, 1) (both GRU outputs are), so exp cannot
+        // overflow and the max subtraction is skipped: the softmax is shift-invariant.
+        let weights = match &self.score {
+            None => kappa.exp(),
+            Some(mlp) => {
+                let mut scores = mlp.forward(&flat).view([n, b, 1]);
+                if padded {
+                    scores = scores.masked_fill(&mask.unsqueeze(-1).le(0.5), MASKED_LOGIT);
+                }
+                let max = scores.amax(0, true);
+                (scores - max).exp()
+            }
         };
-        let alpha = if padded {
-            let m = mask.unsqueeze(-1);
-            logits
-                .masked_fill(&m.le(0.5), MASKED_LOGIT)
-                .softmax(0, Kind::Float)
-                * m
+        let weights = if padded {
+            weights * mask.unsqueeze(-1)
         } else {
-            logits.softmax(0, Kind::Float)
+            weights
         };
-        let lambda = (beta * &alpha).sum_dim_intlist(0, false, Kind::Float);
-        Crowd { lambda, alpha }
+        // A state without real humans has Σ w = 0 → λ = 0 / tiny = 0, attention 0.
+        let total = weights
+            .sum_dim_intlist(0, false, Kind::Float)
+            .clamp_min(f64::from(f32::MIN_POSITIVE));
+        let lambda = (beta * &weights).sum_dim_intlist(0, false, Kind::Float) / &total;
+        Crowd {
+            lambda,
+            weights,
+            total,
+        }
     }
 }
 
@@ -261,19 +326,298 @@ fn has_padding(mask: &Tensor) -> bool {
     f64::try_from(mask.min()).map(|m| m < 0.5).unwrap_or(true)
 }
 
+/// Host buffers of the fused path ([`CamRl::infer`]), kept between calls.
+#[derive(Debug, Default)]
+struct Host {
+    gru: GruScratch,
+    /// `[B, 2H]` r_o, batch-major, and `[2H, B]` feature-major.
+    r_o: Vec<f32>,
+    r_o_fm: Vec<f32>,
+    /// `[2H, N·B]` κ, then the softmax weights w (per-feature path).
+    kappa: Vec<f32>,
+    /// `[B, 4H]` the value head's input [λ ; r_o].
+    joint: Vec<f32>,
+    /// `[B, N]` attention.
+    attention: Vec<f32>,
+    /// `[B]` Σ w and Σ w·β of the feature being reduced; `[N, B]` attention accumulator.
+    total: Vec<f32>,
+    weighted: Vec<f32>,
+    att_acc: Vec<f32>,
+    /// `[N, B]` the mask, human-major.
+    mask_hm: Vec<f32>,
+    /// `[B]` whether each state has a real human.
+    has_humans: Vec<bool>,
+    /// Copies of tensors that cannot be borrowed in place.
+    copies: [Vec<f32>; 4],
+}
+
+impl CamRl {
+    /// Whether autograd is recording (a non-view op on a variable then requires grad).
+    fn grad_enabled(&self) -> bool {
+        match self.chi_v.layers.last() {
+            Some((_, bias)) => (bias.narrow(0, 0, 1) * 1.0).requires_grad(),
+            None => true,
+        }
+    }
+
+    /// The path for this call: fused when no gradient is recorded and the batch is on the CPU.
+    fn run(&self, batch: &StateBatch, with_attention: bool) -> (Tensor, Option<Tensor>) {
+        if batch.robot.device() == Device::Cpu && !self.grad_enabled() {
+            if let Ok(mut host) = self.scratch.try_borrow_mut() {
+                // The fused path only fails on malformed input; the tensor path then reports it.
+                if let Ok(out) = self.infer(batch, with_attention, &mut host) {
+                    return out;
+                }
+            }
+        }
+        self.evaluate(batch, with_attention)
+    }
+
+    /// The fused no-grad path (module docs), feature-major inside: values `[B]` and, when
+    /// asked, attention `[B, N]`.
+    fn infer(
+        &self,
+        batch: &StateBatch,
+        with_attention: bool,
+        host: &mut Host,
+    ) -> Result<(Tensor, Option<Tensor>), TchError> {
+        let size = batch.humans.size();
+        let (b, n) = (size[0] as usize, size[1] as usize);
+        let f = 2 * self.config.hidden as usize;
+        // 1. r_o [B, 2H] and its transpose (the Bi-GRU's output scale).
+        self.robot_gru.infer(&batch.robot, &mut host.r_o)?;
+        host.r_o_fm.clear();
+        host.r_o_fm.resize(f * b, 0.0);
+        for (bb, row) in host.r_o.chunks_exact(f).enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                host.r_o_fm[j * b + bb] = *v;
+            }
+        }
+        host.joint.clear();
+        host.joint.resize(b * 2 * f, 0.0);
+        host.attention.clear();
+        host.attention
+            .resize(if with_attention { b * n } else { 0 }, 0.0);
+        host.has_humans.clear();
+        host.has_humans.resize(b, false);
+        if n > 0 {
+            let [c0, c1, c2, c3] = &mut host.copies;
+            let humans = host_of(&batch.humans, c0)?;
+            let mask = host_of(&batch.mask, c1)?;
+            let padded = mask.iter().any(|&m| m < 0.5);
+            // 2.–3. κ [2H, N·B] straight out of the fused Bi-GRU.
+            self.human_gru.infer(
+                humans,
+                padded.then_some(mask),
+                (b, n),
+                &host.r_o_fm,
+                &mut host.gru,
+                &mut host.kappa,
+            )?;
+            host.mask_hm.clear();
+            if padded {
+                host.mask_hm
+                    .extend((0..n * b).map(|k| mask[(k % b) * n + k / b]));
+            }
+            for (has, m) in host.has_humans.iter_mut().zip(mask.chunks_exact(n)) {
+                *has = m.iter().any(|&v| v > 0.5);
+            }
+            // 4. β = ψ_hr(κ), feature-major: [2H, N·B] = W₂ relu(W₁ κ + b₁) + b₂.
+            let kappa = Tensor::f_from_slice(&host.kappa)?.f_view([f as i64, (n * b) as i64])?;
+            // β without its bias b₂: Σ_i α_i = 1, so b₂ is added to λ once per state instead.
+            let beta_t = self.psi_hr.forward_fm(&kappa, false)?;
+            let beta = host_of(&beta_t, c2)?;
+            // 5.–6. attention and λ.
+            let sizes = (b, n, f);
+            match &self.score {
+                None => {
+                    let parts = Parts {
+                        weights: &mut host.kappa,
+                        mask_hm: &host.mask_hm,
+                        total: &mut host.total,
+                        weighted: &mut host.weighted,
+                        att_acc: &mut host.att_acc,
+                        joint: &mut host.joint,
+                        attention: &mut host.attention,
+                    };
+                    with_best_simd!(per_feature(sizes, parts, beta))
+                }
+                Some(mlp) => {
+                    let scores_t = mlp.forward_fm(&kappa, true)?;
+                    let scores = host_of(&scores_t, c3)?;
+                    scalar(
+                        sizes,
+                        &host.mask_hm,
+                        scores,
+                        beta,
+                        &mut host.joint,
+                        &mut host.attention,
+                    );
+                }
+            }
+        }
+        // 7. V = χ_v([λ ; r_o]), with b₂ of ψ_hr added to λ of every state with humans.
+        let mut b2_buf = Vec::new();
+        let b2 = match (n > 0, self.psi_hr.last_bias()) {
+            (true, Some(b2)) => host_of(b2, &mut b2_buf)?,
+            _ => &[][..],
+        };
+        let rows = host
+            .joint
+            .chunks_exact_mut(2 * f)
+            .zip(host.r_o.chunks_exact(f));
+        for ((dst, r), has) in rows.zip(&host.has_humans) {
+            if *has && b2.len() == f {
+                for (l, bias) in dst[..f].iter_mut().zip(b2) {
+                    *l += bias;
+                }
+            }
+            dst[f..].copy_from_slice(r);
+        }
+        let joint = Tensor::f_from_slice(&host.joint)?.f_view([b as i64, 2 * f as i64])?;
+        let value = self.chi_v.forward(&joint).f_squeeze_dim(-1)?;
+        let attention = if with_attention {
+            Some(Tensor::f_from_slice(&host.attention)?.f_view([b as i64, n as i64])?)
+        } else {
+            None
+        };
+        Ok((value, attention))
+    }
+}
+
+/// The f32 data of `t` (borrowed, or copied into `buf`), with a lifetime independent of the
+/// other host buffers.
+fn host_of<'a>(t: &'a Tensor, buf: &'a mut Vec<f32>) -> Result<&'a [f32], TchError> {
+    host(t, buf)
+}
+
+/// The per-feature path's mutable buffers, split off [`Host`].
+struct Parts<'a> {
+    weights: &'a mut [f32],
+    mask_hm: &'a [f32],
+    total: &'a mut Vec<f32>,
+    weighted: &'a mut Vec<f32>,
+    att_acc: &'a mut Vec<f32>,
+    joint: &'a mut [f32],
+    attention: &'a mut [f32],
+}
+
+/// Per-feature softmax weights w = exp(κ) (κ ∈ (−1, 1) because both GRU outputs are, so no
+/// overflow and no max subtraction: the softmax is shift-invariant), 0 on padding;
+/// λ[b, f] = Σ_i w β / Σ_i w into `joint[b, ..2H]`, attention[b, i] = mean_f w / Σ_i w.
+#[inline(always)]
+fn per_feature((b, n, f): (usize, usize, usize), p: Parts<'_>, beta: &[f32]) {
+    let with_attention = !p.attention.is_empty();
+    p.att_acc.clear();
+    p.att_acc
+        .resize(if with_attention { n * b } else { 0 }, 0.0);
+    for j in 0..f {
+        p.total.clear();
+        p.total.resize(b, 0.0);
+        p.weighted.clear();
+        p.weighted.resize(b, 0.0);
+        let (tot, acc) = (&mut p.total[..b], &mut p.weighted[..b]);
+        for i in 0..n {
+            let at = j * n * b + i * b;
+            let w = &mut p.weights[at..at + b];
+            let be = &beta[at..at + b];
+            if p.mask_hm.is_empty() {
+                for k in 0..b {
+                    let e = exp_f32(w[k]);
+                    w[k] = e;
+                    tot[k] += e;
+                    acc[k] += e * be[k];
+                }
+            } else {
+                let m = &p.mask_hm[i * b..(i + 1) * b];
+                for k in 0..b {
+                    let e = exp_f32(w[k]) * m[k];
+                    w[k] = e;
+                    tot[k] += e;
+                    acc[k] += e * be[k];
+                }
+            }
+        }
+        // A state without real humans has Σ w = 0: λ = 0 and attention 0.
+        for k in 0..b {
+            let inv = if tot[k] > 0.0 { 1.0 / tot[k] } else { 0.0 };
+            tot[k] = inv;
+            p.joint[k * 2 * f + j] = acc[k] * inv;
+        }
+        if with_attention {
+            for i in 0..n {
+                let w = &p.weights[j * n * b + i * b..][..b];
+                let a = &mut p.att_acc[i * b..(i + 1) * b];
+                for k in 0..b {
+                    a[k] += w[k] * tot[k];
+                }
+            }
+        }
+    }
+    if with_attention {
+        let scale = 1.0 / f as f32;
+        for i in 0..n {
+            for k in 0..b {
+                p.attention[k * n + i] = p.att_acc[i * b + k] * scale;
+            }
+        }
+    }
+}
+
+/// The scalar ablation: per state a masked, max-subtracted softmax of the scores `[N·B]` over
+/// humans, shared by all features; λ into `joint[b, ..2H]`.
+fn scalar(
+    (b, n, f): (usize, usize, usize),
+    mask_hm: &[f32],
+    scores: &[f32],
+    beta: &[f32],
+    joint: &mut [f32],
+    attention: &mut [f32],
+) {
+    let mut alpha = vec![0.0f32; n];
+    for bb in 0..b {
+        let real = |i: usize| mask_hm.is_empty() || mask_hm[i * b + bb] > 0.5;
+        let max = (0..n)
+            .filter(|&i| real(i))
+            .map(|i| scores[i * b + bb])
+            .fold(f32::NEG_INFINITY, f32::max);
+        let mut total = 0.0f32;
+        for (i, a) in alpha.iter_mut().enumerate() {
+            *a = if real(i) {
+                (scores[i * b + bb] - max).exp()
+            } else {
+                0.0
+            };
+            total += *a;
+        }
+        if total <= 0.0 {
+            continue;
+        }
+        for (i, a) in alpha.iter().enumerate() {
+            let a = a / total;
+            for j in 0..f {
+                joint[bb * 2 * f + j] += a * beta[j * n * b + i * b + bb];
+            }
+            if !attention.is_empty() {
+                attention[bb * n + i] = a;
+            }
+        }
+    }
+}
+
 impl ValueNet for CamRl {
     fn kind(&self) -> NetKind {
         NetKind::CamRl
     }
 
     fn forward(&self, batch: &StateBatch) -> Tensor {
-        self.evaluate(batch, false).0
+        self.run(batch, false).0
     }
 
     /// Attention `[B, N]` per human = mean over the 2H features of α; it sums to one over the
     /// real humans of each state (all zeros for a state without real humans).
     fn forward_with_attention(&self, batch: &StateBatch) -> (Tensor, Option<Tensor>) {
-        self.evaluate(batch, true)
+        self.run(batch, true)
     }
 }
 
@@ -392,14 +736,14 @@ mod tests {
         let r_o = net.robot_gru.forward(&b.robot);
         let crowd = net.crowd(&b, &r_o);
         // [N, B, 2H] summed over humans → 1 for states with humans, 0 for the empty one.
-        let sums = crowd.alpha.sum_dim_intlist(0, false, Kind::Float);
+        let sums = crowd.alpha().sum_dim_intlist(0, false, Kind::Float);
         let want = Tensor::from_slice(&[1.0f32, 1.0, 1.0, 0.0])
             .unsqueeze(-1)
             .expand([4, 100], false);
         assert!(sums.allclose(&want, 1e-5, 1e-5, false));
         // No weight on padding.
         let padding: Tensor = 1.0 - b.mask.transpose(0, 1).unsqueeze(-1);
-        let on_padding = (&crowd.alpha * &padding).abs().max();
+        let on_padding = (&crowd.alpha() * &padding).abs().max();
         assert_eq!(scalar(&on_padding), 0.0);
         let (_, att) = net.forward_with_attention(&b);
         let per_state = att.unwrap().sum_dim_intlist(1, false, Kind::Float);
@@ -458,8 +802,8 @@ mod tests {
         let b = batch(&[5, 2]);
         let r_o = net.robot_gru.forward(&b.robot);
         let crowd = net.crowd(&b, &r_o);
-        assert_eq!(crowd.alpha.size(), vec![5, 2, 1]);
-        let sums = crowd.alpha.sum_dim_intlist(0, false, Kind::Float);
+        assert_eq!(crowd.alpha().size(), vec![5, 2, 1]);
+        let sums = crowd.alpha().sum_dim_intlist(0, false, Kind::Float);
         assert!(sums.allclose(
             &Tensor::ones([2, 1], (Kind::Float, Device::Cpu)),
             1e-5,
@@ -472,11 +816,45 @@ mod tests {
     }
 
     #[test]
-    fn no_grad_forward_matches_the_training_forward() {
+    fn fused_no_grad_path_matches_the_training_path() {
+        for attention in [AttentionKind::PerFeature, AttentionKind::Scalar] {
+            let (_vs, net) = net(&CamRlConfig {
+                attention,
+                ..Default::default()
+            });
+            for counts in [vec![10, 10], vec![3, 0, 10, 7, 1], vec![0, 0], vec![1]] {
+                let b = batch(&counts);
+                let (train_v, train_a) = net.forward_with_attention(&b);
+                assert!(train_v.requires_grad());
+                let (fast_v, fast_a) = tch::no_grad(|| net.forward_with_attention(&b));
+                assert!(!fast_v.requires_grad());
+                let diff = |a: &Tensor, b: &Tensor| {
+                    if a.numel() == 0 {
+                        0.0
+                    } else {
+                        scalar(&(a - b).abs().max())
+                    }
+                };
+                let dv = diff(&train_v, &fast_v);
+                let da = diff(&train_a.unwrap(), &fast_a.unwrap());
+                assert!(
+                    dv < 1e-5 && da < 1e-5,
+                    "{attention:?} {counts:?}: {dv} {da}"
+                );
+                let plain = tch::no_grad(|| net.forward(&b));
+                assert!(plain.allclose(&fast_v, 0.0, 0.0, false));
+            }
+        }
+    }
+
+    #[test]
+    fn fused_path_is_padding_invariant_too() {
         let (_vs, net) = net(&CamRlConfig::default());
-        let b = batch(&[10, 10]);
-        let train = net.forward(&b);
-        let eval = tch::no_grad(|| net.forward(&b));
-        assert!(train.allclose(&eval, 0.0, 0.0, false));
+        let b = batch(&[3, 8, 0]);
+        let padded = tch::no_grad(|| net.forward(&b));
+        for (i, keep) in [(0, 3), (1, 8), (2, 0)] {
+            let alone = tch::no_grad(|| net.forward(&sub_batch(&b, i, keep)));
+            assert!((scalar(&padded.get(i)) - scalar(&alone.get(0))).abs() < 1e-5);
+        }
     }
 }

@@ -11,15 +11,22 @@
 //! product (the cuDNN / PyTorch form) instead of before it (eq. 9c); see `docs/model.md`.
 //!
 //! How [`BiGru::forward`] works:
-//! 1. the input projections of every step and both directions are one `baddbmm` (the backward
-//!    direction reads the sequence flipped), with `b_ih` and the r, z part of `b_hh` folded in;
-//! 2. per step, both directions advance together: one `baddbmm` for the r, z gates, one for
-//!    W_hn h (batched over the direction axis, so no zero blocks are multiplied), then
-//!    sigmoid, `addcmul`, tanh and `lerp`; the first step skips the products (h = 0);
+//! 1. the input projections of every step and both directions are one `bmm` (the backward
+//!    direction reads the sequence flipped; `b_ih` rides on a column of ones);
+//! 2. per step, both directions advance together: one `baddbmm` gives W_hh h + b_hh for all
+//!    three gates (batched over the direction axis, so no zero blocks are multiplied), then
+//!    add, sigmoid, `addcmul`, tanh and `lerp`; the first step skips the product (h = 0);
 //! 3. a masked step keeps the previous state: h = m·h' + (1 − m)·h;
 //! 4. the outputs are stacked once and the backward half flipped back to input order.
+//!
+//! Inference path ([`BiGru::infer`], [`ZeroStateGruCell::infer`], no autograd): the same maths
+//! with the matrix products still in libtorch (MKL) but all gate arithmetic of a step fused in
+//! one Rust pass over host buffers ([`exp_f32`], [`sigmoid_f32`], [`tanh_f32`]: branch-free, so
+//! the loops vectorise). Per step that replaces ~10 tensor ops, each with its dispatch and
+//! allocation, by one product and one loop; the outputs land directly at their position.
+//! Equal to the tensor path within float rounding (tested to 1e-5).
 
-use tch::{nn, Kind, Tensor};
+use tch::{nn, Kind, TchError, Tensor};
 
 /// A single-layer bidirectional GRU over a time-major sequence, with a step mask.
 #[derive(Debug)]
@@ -28,9 +35,6 @@ pub struct BiGru {
     w_hh: [Tensor; 2],
     b_ih: [Tensor; 2],
     b_hh: [Tensor; 2],
-    /// `[3H]`: 1 on the r, z rows, 0 on the n rows (folds `b_hh`'s r, z part into the input
-    /// projection). A constant, not a variable.
-    rz_rows: Tensor,
     hidden: i64,
 }
 
@@ -58,19 +62,11 @@ impl BiGru {
         };
         let (wif, whf, bif, bhf) = dir("fwd");
         let (wib, whb, bib, bhb) = dir("bwd");
-        let rz_rows = Tensor::cat(
-            &[
-                Tensor::ones([2 * hidden], (Kind::Float, p.device())),
-                Tensor::zeros([hidden], (Kind::Float, p.device())),
-            ],
-            0,
-        );
         BiGru {
             w_ih: [wif, wib],
             w_hh: [whf, whb],
             b_ih: [bif, bib],
             b_hh: [bhf, bhb],
-            rz_rows,
             hidden,
         }
     }
@@ -88,37 +84,44 @@ impl BiGru {
         let size = seq.size();
         let (n, b, f) = (size[0], size[1], size[2]);
         let h = self.hidden;
+        let opts = (Kind::Float, seq.device());
         if n == 0 {
-            return Tensor::zeros([0, b, 2 * h], (Kind::Float, seq.device()));
+            return Tensor::zeros([0, b, 2 * h], opts);
         }
-        // 1. Input projections: [2, N·B, F] × [2, F, 3H] + bias, in one product.
-        let xs = Tensor::stack(&[seq.shallow_clone(), seq.flip([0])], 0).view([2, n * b, f]);
-        let w_ih = Tensor::stack(&self.w_ih, 0).transpose(1, 2);
-        let b_hh = Tensor::stack(&self.b_hh, 0);
-        let bias = (Tensor::stack(&self.b_ih, 0) + &b_hh * &self.rz_rows).unsqueeze(1);
-        let gi = bias.baddbmm(&xs, &w_ih, 1.0, 1.0).view([2, n, b, 3 * h]);
+        // 1. Input projections of both directions in one `bmm`: [2, N·B, F + 1] × [2, F + 1, 3H],
+        //    the bias as the weight row of a column of ones (a `baddbmm` would first copy the
+        //    broadcast bias into its whole [2, N·B, 3H] output).
+        let x1 = Tensor::cat(&[seq.shallow_clone(), Tensor::ones([n, b, 1], opts)], 2);
+        let xs = Tensor::stack(&[x1.shallow_clone(), x1.flip([0])], 0).view([2, n * b, f + 1]);
+        let w_ih = Tensor::cat(
+            &[
+                Tensor::stack(&self.w_ih, 0).transpose(1, 2),
+                Tensor::stack(&self.b_ih, 0).unsqueeze(1),
+            ],
+            1,
+        );
+        let gi = xs.bmm(&w_ih).view([2, n, b, 3 * h]);
         let gi_rz = gi.narrow(3, 0, 2 * h);
         let gi_n = gi.narrow(3, 2 * h, h);
-        let w_hh = Tensor::stack(&self.w_hh, 0);
-        let w_rz = w_hh.narrow(1, 0, 2 * h).transpose(1, 2);
-        let w_n = w_hh.narrow(1, 2 * h, h).transpose(1, 2);
-        let b_hn = b_hh.narrow(1, 2 * h, h).unsqueeze(1);
+        let w_hh = Tensor::stack(&self.w_hh, 0).transpose(1, 2);
+        let b_hh = Tensor::stack(&self.b_hh, 0).unsqueeze(1);
         let masks = mask.map(|m| Tensor::stack(&[m.shallow_clone(), m.flip([0])], 0).unsqueeze(-1));
 
         // 2.–3. The recurrence, both directions at once ([2, B, ·] per step).
-        let mut state = Tensor::zeros([2, b, h], (Kind::Float, seq.device()));
+        let mut state = Tensor::zeros([2, b, h], opts);
         let mut outs = Vec::with_capacity(n as usize);
         for t in 0..n {
-            let (rz, hn) = if t == 0 {
-                (gi_rz.select(1, 0).sigmoid(), b_hn.shallow_clone())
+            // gh = W_hh h + b_hh ([2, B, 3H]); at t = 0, h = 0 so gh = b_hh.
+            let gh = if t == 0 {
+                b_hh.shallow_clone()
             } else {
-                let mut rz = gi_rz.select(1, t).baddbmm(&state, &w_rz, 1.0, 1.0);
-                let _ = rz.sigmoid_();
-                (rz, b_hn.baddbmm(&state, &w_n, 1.0, 1.0))
+                b_hh.baddbmm(&state, &w_hh, 1.0, 1.0)
             };
+            let mut rz = gi_rz.select(1, t) + gh.narrow(2, 0, 2 * h);
+            let _ = rz.sigmoid_();
             let r = rz.narrow(2, 0, h);
             let z = rz.narrow(2, h, h);
-            let mut cand = gi_n.select(1, t).addcmul(&r, &hn);
+            let mut cand = gi_n.select(1, t).addcmul(&r, &gh.narrow(2, 2 * h, h));
             let _ = cand.tanh_();
             let mut next = cand.lerp_tensor(&state, &z);
             if let Some(m) = &masks {
@@ -181,6 +184,332 @@ impl ZeroStateGruCell {
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Inference path: host-side fused gate arithmetic, feature-major layout.
+
+/// e^x in f32 without a libm call, branch-free so that loops over slices vectorise: Cephes'
+/// `expf` (Cody–Waite range reduction, degree-6 polynomial), relative error ≈ 2e-7; the input
+/// is clamped to [−87, 88] (no overflow, no subnormal result).
+#[inline(always)]
+pub fn exp_f32(x: f32) -> f32 {
+    // Adding 1.5·2^23 rounds to the nearest integer and leaves it in the low mantissa bits.
+    const SHIFT: f32 = 12_582_912.0;
+    let x = x.clamp(-87.0, 88.0);
+    let t = x * std::f32::consts::LOG2_E + SHIFT;
+    let n = t - SHIFT;
+    let r = x - n * 0.693_359_4 - n * -2.121_944_4e-4;
+    let p = ((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
+        + 0.166_666_65)
+        * r
+        + 0.5;
+    let y = p * (r * r) + r + 1.0;
+    // 2^n: n + 127 into the exponent field (n ∈ [−126, 127] after the clamp).
+    let two_n = f32::from_bits(t.to_bits().wrapping_sub(SHIFT.to_bits()).wrapping_add(127) << 23);
+    y * two_n
+}
+
+/// σ(x) = 1/(1 + e^−x) via [`exp_f32`] (input clamped to ±30, where σ is 0 or 1 to 1e-13).
+#[inline(always)]
+pub fn sigmoid_f32(x: f32) -> f32 {
+    1.0 / (1.0 + exp_f32(-x.clamp(-30.0, 30.0)))
+}
+
+/// tanh(x) = 1 − 2/(e^{2x} + 1) via [`exp_f32`] (absolute error ≈ 1e-7; input clamped to
+/// ±10, where tanh is ±1 in f32).
+#[inline(always)]
+pub fn tanh_f32(x: f32) -> f32 {
+    1.0 - 2.0 / (exp_f32(2.0 * x.clamp(-10.0, 10.0)) + 1.0)
+}
+
+/// Runs `$body` compiled for AVX2 + FMA when the CPU has them (checked once, cached by std),
+/// else for the baseline target: the hot loops are plain Rust, so this only changes how wide
+/// the compiler may vectorise them.
+macro_rules! with_best_simd {
+    ($body:expr) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx2,fma")]
+            unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
+                f()
+            }
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+                unsafe { avx2(|| $body) }
+            } else {
+                $body
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            $body
+        }
+    }};
+}
+pub(crate) use with_best_simd;
+
+/// The f32 data of a tensor on the host: borrowed in place for a contiguous f32 CPU tensor,
+/// else copied into `buf`.
+pub(crate) fn host<'a>(t: &'a Tensor, buf: &'a mut Vec<f32>) -> Result<&'a [f32], TchError> {
+    let n = t.numel();
+    if t.f_kind()? == Kind::Float && t.device() == tch::Device::Cpu && t.is_contiguous() {
+        if n == 0 {
+            return Ok(&[]);
+        }
+        // SAFETY: a contiguous f32 CPU tensor of `n` elements: `data_ptr` points at `n`
+        // initialised f32 of its storage, which lives while `t` is borrowed. The views taken in
+        // this module are of tensors that no op writes to while the slice lives.
+        return Ok(unsafe { std::slice::from_raw_parts(t.data_ptr() as *const f32, n) });
+    }
+    buf.clear();
+    buf.resize(n, 0.0);
+    t.f_copy_data(buf.as_mut_slice(), n)?;
+    Ok(buf.as_slice())
+}
+
+/// Reusable host buffers of the fused Bi-GRU (kept by the caller between calls, so that no
+/// large buffer is allocated — and page-faulted — per call).
+#[derive(Debug, Default)]
+pub struct GruScratch {
+    xs: Vec<f32>,
+    state: Vec<f32>,
+    masks: Vec<f32>,
+    copy: Vec<f32>,
+}
+
+/// Sizes of one fused recurrence.
+#[derive(Clone, Copy, Debug)]
+struct Dims {
+    /// States in the batch.
+    b: usize,
+    /// Steps (humans).
+    n: usize,
+    /// Hidden units per direction.
+    h: usize,
+}
+
+/// One row of the fused step: B lanes of one hidden unit of one direction. `GH`: `gh` holds
+/// W_hh·h (else h = 0 and it is empty); `MASK`: `m` holds the step mask (else no padding).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gru_lanes<const GH: bool, const MASK: bool>(
+    gi: [&[f32]; 3],
+    gh: [&[f32]; 3],
+    bias: [f32; 3],
+    m: &[f32],
+    h: &mut [f32],
+    scale: &[f32],
+    out: &mut [f32],
+) {
+    let b = h.len();
+    let (gi_r, gi_z, gi_n) = (&gi[0][..b], &gi[1][..b], &gi[2][..b]);
+    let (gh_r, gh_z, gh_n) = if GH {
+        (&gh[0][..b], &gh[1][..b], &gh[2][..b])
+    } else {
+        (&[][..], &[][..], &[][..])
+    };
+    let m = if MASK { &m[..b] } else { &[][..] };
+    let (scale, out) = (&scale[..b], &mut out[..b]);
+    for k in 0..b {
+        let (hr, hz, hn) = if GH {
+            (gh_r[k], gh_z[k], gh_n[k])
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        let r = sigmoid_f32(gi_r[k] + hr + bias[0]);
+        let z = sigmoid_f32(gi_z[k] + hz + bias[1]);
+        let cand = tanh_f32(gi_n[k] + r * (hn + bias[2]));
+        let mut new = cand + z * (h[k] - cand);
+        if MASK {
+            new = h[k] + m[k] * (new - h[k]);
+        }
+        h[k] = new;
+        out[k] = new * scale[k];
+    }
+}
+
+/// One step `t` of both directions, feature-major: `gi` `[2, 3H, N·B]`, `gh` `[2, 3H, B]`
+/// (W_hh·h, no bias; `None` at t = 0 where h = 0), `b_hh` `[2, 3H]`, `state` `[2, H, B]`,
+/// `masks` `[2, B]` for this step (None: no padding), `scale` `[2H, B]`; writes
+/// `out[(d·H + j), pos·B + b]` = h ⊙ scale (out `[2H, N·B]`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gru_step(
+    dims: Dims,
+    t: usize,
+    gi: &[f32],
+    gh: Option<&[f32]>,
+    b_hh: &[f32],
+    state: &mut [f32],
+    masks: Option<&[f32]>,
+    scale: &[f32],
+    out: &mut [f32],
+) {
+    let Dims { b, n, h } = dims;
+    let g = 3 * h;
+    for d in 0..2 {
+        let pos = if d == 0 { t } else { n - 1 - t };
+        let m = masks.map_or(&[][..], |m| &m[d * b..(d + 1) * b]);
+        for j in 0..h {
+            let gate = |i: usize| d * g + i * h + j;
+            let gi_rows = [0, 1, 2].map(|i| &gi[gate(i) * n * b + t * b..][..b]);
+            let gh_rows = [0, 1, 2].map(|i| gh.map_or(&[][..], |gh| &gh[gate(i) * b..][..b]));
+            let bias = [0, 1, 2].map(|i| b_hh[gate(i)]);
+            let hrow = &mut state[(d * h + j) * b..][..b];
+            let sc = &scale[(d * h + j) * b..][..b];
+            let dst = &mut out[(d * h + j) * n * b + pos * b..][..b];
+            match (gh.is_some(), masks.is_some()) {
+                (true, false) => gru_lanes::<true, false>(gi_rows, gh_rows, bias, m, hrow, sc, dst),
+                (true, true) => gru_lanes::<true, true>(gi_rows, gh_rows, bias, m, hrow, sc, dst),
+                (false, false) => {
+                    gru_lanes::<false, false>(gi_rows, gh_rows, bias, m, hrow, sc, dst)
+                }
+                (false, true) => gru_lanes::<false, true>(gi_rows, gh_rows, bias, m, hrow, sc, dst),
+            }
+        }
+    }
+}
+
+impl BiGru {
+    /// Inference-only forward (no autograd: call it under `tch::no_grad`) on host data.
+    ///
+    /// `humans` `[B, N, input]` (the [`super::StateBatch`] layout), `mask` `[B, N]` (`None`: no
+    /// padding), `scale` `[2H, B]` (feature-major). Writes `out` = `[2H, N·B]` feature-major:
+    /// `out[f, i·B + b]` = h_o,i[f] · scale[f, b] for state b, position i (CAM-RL's κ comes
+    /// out directly). Outputs at padded positions are unspecified.
+    #[allow(clippy::too_many_arguments)]
+    pub fn infer(
+        &self,
+        humans: &[f32],
+        mask: Option<&[f32]>,
+        (b, n): (usize, usize),
+        scale: &[f32],
+        scratch: &mut GruScratch,
+        out: &mut Vec<f32>,
+    ) -> Result<(), TchError> {
+        let h = self.hidden as usize;
+        let f = self.w_ih[0].size().get(1).copied().unwrap_or(0) as usize;
+        out.clear();
+        out.resize(2 * h * n * b, 0.0);
+        if n == 0 || b == 0 {
+            return Ok(());
+        }
+        if humans.len() < b * n * f
+            || scale.len() < 2 * h * b
+            || mask.is_some_and(|m| m.len() < b * n)
+        {
+            return Err(TchError::Shape(format!(
+                "BiGru::infer: inputs too short for B = {b}, N = {n}"
+            )));
+        }
+        let dims = Dims { b, n, h };
+        // Input projections, feature-major: W [2, 3H, F + 1] × xs [2, F + 1, N·B] (backward
+        // direction reversed; a row of ones carries b_ih) in one `bmm`.
+        let xs = &mut scratch.xs;
+        xs.clear();
+        xs.resize(2 * (f + 1) * n * b, 0.0);
+        for d in 0..2 {
+            for t in 0..n {
+                let pos = if d == 0 { t } else { n - 1 - t };
+                for bb in 0..b {
+                    let src = &humans[(bb * n + pos) * f..][..f];
+                    for (k, v) in src.iter().enumerate() {
+                        xs[(d * (f + 1) + k) * n * b + t * b + bb] = *v;
+                    }
+                    xs[(d * (f + 1) + f) * n * b + t * b + bb] = 1.0;
+                }
+            }
+        }
+        let xs = Tensor::f_from_slice(xs)?.f_view([2, (f + 1) as i64, (n * b) as i64])?;
+        let w_ih = Tensor::f_cat(
+            &[
+                Tensor::f_stack(&self.w_ih, 0)?,
+                Tensor::f_stack(&self.b_ih, 0)?.f_unsqueeze(2)?,
+            ],
+            2,
+        )?;
+        let gi_t = w_ih.f_bmm(&xs)?;
+        let mut gi_buf = Vec::new();
+        let gi = host(&gi_t, &mut gi_buf)?;
+        let w_hh = Tensor::f_stack(&self.w_hh, 0)?;
+        let b_hh_t = Tensor::f_stack(&self.b_hh, 0)?;
+        let mut b_hh_buf = Vec::new();
+        let b_hh = host(&b_hh_t, &mut b_hh_buf)?;
+        if let Some(m) = mask {
+            // masks[t][d][b]: the mask of the position each direction reads at step t.
+            scratch.masks.clear();
+            for t in 0..n {
+                for d in 0..2 {
+                    let pos = if d == 0 { t } else { n - 1 - t };
+                    scratch.masks.extend((0..b).map(|bb| m[bb * n + pos]));
+                }
+            }
+        }
+        let state = &mut scratch.state;
+        state.clear();
+        state.resize(2 * h * b, 0.0);
+        for t in 0..n {
+            let masks = mask.map(|_| &scratch.masks[t * 2 * b..(t + 1) * 2 * b]);
+            if t == 0 {
+                with_best_simd!(gru_step(dims, 0, gi, None, b_hh, state, masks, scale, out));
+            } else {
+                let st = Tensor::f_from_slice(state)?.f_view([2, h as i64, b as i64])?;
+                let gh_t = w_hh.f_bmm(&st)?;
+                let gh = host(&gh_t, &mut scratch.copy)?;
+                with_best_simd!(gru_step(
+                    dims,
+                    t,
+                    gi,
+                    Some(gh),
+                    b_hh,
+                    state,
+                    masks,
+                    scale,
+                    out
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The gates of [`ZeroStateGruCell::infer`]: rows `gi` `[·, 3G]` → `out` `[·, G]`.
+#[inline(always)]
+fn zero_state_gates(gi: &[f32], bias: &[f32], g: usize, out: &mut [f32]) {
+    let (b_r, b_z, b_n) = (&bias[..g], &bias[g..2 * g], &bias[2 * g..3 * g]);
+    for (row, dst) in gi.chunks_exact(3 * g).zip(out.chunks_exact_mut(g)) {
+        let (gi_r, gi_z, gi_n) = (&row[..g], &row[g..2 * g], &row[2 * g..3 * g]);
+        let dst = &mut dst[..g];
+        for j in 0..g {
+            let r = sigmoid_f32(gi_r[j] + b_r[j]);
+            let z = sigmoid_f32(gi_z[j] + b_z[j]);
+            let n = tanh_f32(gi_n[j] + r * b_n[j]);
+            dst[j] = n - z * n;
+        }
+    }
+}
+
+impl ZeroStateGruCell {
+    /// Inference-only forward (no autograd) of `x` `[B, input]`: writes the state `[B, H]`
+    /// (batch-major) into `out`, gates fused in one pass.
+    pub fn infer(&self, x: &Tensor, out: &mut Vec<f32>) -> Result<(), TchError> {
+        let g = self.hidden as usize;
+        let gi_t = self.b_ih.f_addmm(x, &self.w_ih.f_tr()?)?;
+        let (mut gi_buf, mut b_buf) = (Vec::new(), Vec::new());
+        let gi = host(&gi_t, &mut gi_buf)?;
+        let bias = host(&self.b_hh, &mut b_buf)?;
+        let rows = gi.len() / (3 * g).max(1);
+        out.clear();
+        out.resize(rows * g, 0.0);
+        if bias.len() < 3 * g {
+            return Err(TchError::Shape(
+                "ZeroStateGruCell::infer: bias too short".into(),
+            ));
+        }
+        with_best_simd!(zero_state_gates(gi, bias, g, out));
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -235,6 +564,63 @@ mod tests {
         let gru = BiGru::new(&vs.root(), 7, 4);
         let out = gru.forward(&Tensor::zeros([0, 3, 7], (Kind::Float, Device::Cpu)), None);
         assert_eq!(out.size(), vec![0, 3, 8]);
+    }
+
+    #[test]
+    fn fast_exp_sigmoid_tanh_match_libm() {
+        let mut x = -90.0f32;
+        while x < 90.0 {
+            let e = x.clamp(-87.0, 88.0).exp();
+            assert!(((exp_f32(x) - e) / e).abs() < 5e-7, "exp({x})");
+            let s = 1.0 / (1.0 + (-x).exp());
+            assert!((sigmoid_f32(x) - s).abs() < 2e-7, "sigmoid({x})");
+            assert!((tanh_f32(x) - x.tanh()).abs() < 3e-7, "tanh({x})");
+            x += 0.0137;
+        }
+        assert!(exp_f32(f32::NAN).is_nan());
+    }
+
+    #[test]
+    fn bigru_infer_matches_the_tensor_path_with_padding_and_scale() {
+        tch::manual_seed(10);
+        let vs = VarStore::new(Device::Cpu);
+        let gru = BiGru::new(&vs.root(), 7, 6);
+        let (b, n) = (3usize, 5usize);
+        let humans = Tensor::randn([b as i64, n as i64, 7], (Kind::Float, Device::Cpu));
+        let mask = Tensor::from_slice(&[
+            1.0f32, 1., 1., 1., 1., 0., 0., 1., 1., 1., 0., 0., 0., 0., 1.,
+        ])
+        .view([3, 5]);
+        let scale = Tensor::randn([b as i64, 12], (Kind::Float, Device::Cpu));
+        let want = tch::no_grad(|| {
+            gru.forward(&humans.transpose(0, 1), Some(&mask.transpose(0, 1))) * scale.unsqueeze(0)
+        });
+        let (mut hum, mut m, mut sc, mut out) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let hum = host(&humans, &mut hum).unwrap();
+        let m = host(&mask, &mut m).unwrap();
+        let scale_fm = scale.transpose(0, 1).contiguous();
+        let sc = host(&scale_fm, &mut sc).unwrap();
+        let mut scratch = GruScratch::default();
+        tch::no_grad(|| gru.infer(hum, Some(m), (b, n), sc, &mut scratch, &mut out)).unwrap();
+        // Feature-major [2H, N·B] → [N, B, 2H].
+        let got = Tensor::from_slice(&out)
+            .view([12, n as i64, b as i64])
+            .permute([1, 2, 0]);
+        // Compare at real positions only (padded outputs are unspecified).
+        let real = mask.transpose(0, 1).unsqueeze(-1);
+        assert!(max_abs_diff(&(got * &real), &(want * &real)) < 1e-5);
+    }
+
+    #[test]
+    fn zero_state_cell_infer_matches_forward() {
+        tch::manual_seed(11);
+        let vs = VarStore::new(Device::Cpu);
+        let cell = ZeroStateGruCell::new(&vs.root(), 5, 8);
+        let x = Tensor::randn([4, 5], (Kind::Float, Device::Cpu)) * 3.0;
+        let mut out = Vec::new();
+        tch::no_grad(|| cell.infer(&x, &mut out)).unwrap();
+        let want = tch::no_grad(|| cell.forward(&x));
+        assert!(max_abs_diff(&Tensor::from_slice(&out).view([4, 8]), &want) < 1e-6);
     }
 
     #[test]
