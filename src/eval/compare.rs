@@ -22,7 +22,7 @@
 
 use super::report::EvalReport;
 use super::wilcoxon::{wilcoxon, Alternative, WilcoxonError, WilcoxonOptions, WilcoxonResult};
-use crate::sim::{EpisodeRecord, Metrics, Outcome, Phase, Preset, ScenarioKind};
+use crate::sim::{EpisodeRecord, Outcome, Phase, Preset, ScenarioKind};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::Path;
@@ -314,49 +314,11 @@ pub fn compare_reports(
     })
 }
 
-/// Reads an evaluation report written by [`EvalReport::write_json`].
-///
-/// NOTE: `EvalReport` flattens `Metrics` into its top level, so the written JSON holds the key
-/// `episodes` twice (the count, then the records) and [`EvalReport::read_json`] refuses it
-/// ("expected a sequence"). Until the format is fixed in `report.rs`, this reader tries
-/// `read_json` first and otherwise takes the last `episodes` (the records, as JSON parsers
-/// keep the last duplicate) and recounts the episodes from them.
+/// Reads an evaluation report written by [`EvalReport::write_json`], as a [`CompareError`].
 pub fn read_report(path: &Path) -> Result<EvalReport, CompareError> {
-    let fail = |reason: String| CompareError::Read {
+    EvalReport::read_json(path).map_err(|e| CompareError::Read {
         path: path.display().to_string(),
-        reason,
-    };
-    if let Ok(r) = EvalReport::read_json(path) {
-        return Ok(r);
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
-    let mut doc: serde_json::Map<String, serde_json::Value> =
-        serde_json::from_str(&text).map_err(|e| fail(e.to_string()))?;
-    let records = doc
-        .remove("episodes")
-        .ok_or_else(|| fail("no `episodes` records".into()))?;
-    let episodes: Vec<EpisodeRecord> =
-        serde_json::from_value(records).map_err(|e| fail(format!("`episodes` records: {e}")))?;
-    doc.insert("episodes".into(), episodes.len().into());
-    let field = |key: &str| {
-        doc.get(key)
-            .cloned()
-            .ok_or_else(|| fail(format!("no `{key}`")))
-    };
-    let parse_err = |key: &str, e: serde_json::Error| fail(format!("`{key}`: {e}"));
-    let metrics: Metrics = serde_json::from_value(serde_json::Value::Object(doc.clone()))
-        .map_err(|e| parse_err("metrics", e))?;
-    Ok(EvalReport {
-        policy: serde_json::from_value(field("policy")?).map_err(|e| parse_err("policy", e))?,
-        scenario: serde_json::from_value(field("scenario")?)
-            .map_err(|e| parse_err("scenario", e))?,
-        preset: serde_json::from_value(field("preset")?).map_err(|e| parse_err("preset", e))?,
-        n_humans: serde_json::from_value(field("n_humans")?)
-            .map_err(|e| parse_err("n_humans", e))?,
-        phase: serde_json::from_value(field("phase")?).map_err(|e| parse_err("phase", e))?,
-        seeds: serde_json::from_value(field("seeds")?).map_err(|e| parse_err("seeds", e))?,
-        metrics,
-        episodes,
+        reason: e.to_string(),
     })
 }
 
@@ -499,7 +461,7 @@ mod tests {
             n_humans: 5,
             phase: Phase::Test,
             seeds: episodes.iter().map(|r| r.seed).collect(),
-            metrics: Metrics::from_records(&episodes),
+            metrics: crate::sim::Metrics::from_records(&episodes),
             episodes,
         }
     }

@@ -83,7 +83,7 @@ pub fn metrics_table(reports: &[&EvalReport]) -> String {
             r.policy,
             r.scenario,
             r.n_humans,
-            m.episodes,
+            m.episode_count,
             m.success_rate,
             m.collision_rate,
             m.timeout_rate,
@@ -94,4 +94,47 @@ pub fn metrics_table(reports: &[&EvalReport]) -> String {
         ));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{Outcome, SimConfig};
+
+    #[test]
+    fn json_round_trips_with_the_documented_keys() {
+        let spec = EvalSpec {
+            sim: SimConfig::default(),
+            scenario: ScenarioKind::Circle,
+            n_humans: 5,
+            phase: Phase::Test,
+            first_case: 0,
+            cases: 1,
+        };
+        let rec = EpisodeRecord {
+            case: 0,
+            seed: 1000,
+            outcome: Outcome::Success,
+            time: 12.5,
+            path_length: 16.2,
+            min_separation: 0.3,
+            discomfort_steps: 1,
+            steps: 50,
+            discounted_return: 0.4,
+        };
+        let report = EvalReport::new(&spec, "orca", vec![rec]);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.json");
+        report.write_json(&path).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        for key in [
+            "success_rate", "collision_rate", "timeout_rate", "mean_time", "mean_path_length",
+            "discomfort_frequency", "min_separation", "scenario", "preset", "policy", "seeds",
+        ] {
+            assert!(v.get(key).is_some(), "missing key {key}");
+        }
+        assert!(v["episodes"].is_array());
+        assert_eq!(v["episodes"][0]["seed"], 1000);
+        assert_eq!(EvalReport::read_json(&path).unwrap(), report);
+    }
 }

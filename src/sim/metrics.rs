@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 /// discomfort frequency and a minimum separation).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
-    /// Episodes counted.
-    pub episodes: usize,
+    /// Episodes counted (`episode_count` in JSON: a report's `episodes` key holds the records).
+    pub episode_count: usize,
     /// Fraction of episodes that reached the goal.
     pub success_rate: f64,
     /// Fraction that ended in a collision.
@@ -47,7 +47,7 @@ impl Metrics {
         let disc: usize = records.iter().map(|r| r.discomfort_steps).sum();
         let min_sep = records.iter().map(|r| r.min_separation).fold(f64::INFINITY, f64::min);
         Metrics {
-            episodes: n,
+            episode_count: n,
             success_rate: frac(Outcome::Success),
             collision_rate: frac(Outcome::Collision),
             timeout_rate: frac(Outcome::Timeout),
@@ -87,7 +87,7 @@ mod tests {
             rec(3, Outcome::Timeout, 30.0, 20.0, 0.3, 0, 120),
         ];
         let m = Metrics::from_records(&records);
-        assert_eq!(m.episodes, 4);
+        assert_eq!(m.episode_count, 4);
         assert_eq!(m.success_rate, 0.5);
         assert_eq!(m.collision_rate, 0.25);
         assert_eq!(m.timeout_rate, 0.25);
@@ -104,7 +104,7 @@ mod tests {
         assert_eq!(m.mean_time, None);
         assert_eq!(m.success_rate, 0.0);
         let empty = Metrics::from_records(&[]);
-        assert_eq!(empty.episodes, 0);
+        assert_eq!(empty.episode_count, 0);
         assert_eq!(empty.min_separation, None);
     }
 }
