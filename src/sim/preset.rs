@@ -265,6 +265,12 @@ impl SimConfig {
     }
 }
 
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig::preset(Preset::Paper)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -273,8 +279,7 @@ mod tests {
     fn presets_validate_and_bad_values_are_named() {
         assert!(SimConfig::preset(Preset::Paper).validate().is_ok());
         assert!(SimConfig::preset(Preset::CrowdNav).validate().is_ok());
-        let mut c = SimConfig::default();
-        c.time_step = 0.0;
+        let c = SimConfig { time_step: 0.0, ..Default::default() };
         assert!(c.validate().unwrap_err().to_string().contains("time_step"));
         let mut c = SimConfig::default();
         c.orca.time_horizon = f64::NAN;
@@ -282,8 +287,7 @@ mod tests {
         let mut c = SimConfig::default();
         c.social_force.relaxation_time = -1.0;
         assert!(c.validate().unwrap_err().to_string().contains("relaxation_time"));
-        let mut c = SimConfig::default();
-        c.human_v_pref = SpeedDistribution::Uniform { min: 2.0, max: 1.0 };
+        let c = SimConfig { human_v_pref: SpeedDistribution::Uniform { min: 2.0, max: 1.0 }, ..Default::default() };
         assert!(c.validate().is_err());
     }
 
@@ -296,11 +300,5 @@ mod tests {
             assert_eq!(k.to_string().parse::<ScenarioKind>().unwrap(), k);
         }
         assert!("hexagon".parse::<ScenarioKind>().is_err());
-    }
-}
-
-impl Default for SimConfig {
-    fn default() -> Self {
-        SimConfig::preset(Preset::Paper)
     }
 }
