@@ -235,7 +235,7 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// The `CAMRL_BENCH_TABLE=1` mode: p50 / p90 of wall and CPU time per decision, ms. Any other
-/// value than `1` keeps only the networks whose name contains it (`CAMRL_BENCH_TABLE=cam_rl`).
+/// value than `1` is a comma-separated list of the networks to keep (`CAMRL_BENCH_TABLE=cam_rl,cam_rl_naive`).
 /// `CAMRL_BENCH_HUMANS=10` restricts it to one crowd size.
 fn table(filter: &str) {
     tch::set_num_threads(1);
@@ -252,7 +252,7 @@ fn table(filter: &str) {
     tch::manual_seed(0);
     let vs = VarStore::new(Device::Cpu);
     for (label, net) in table_nets(&vs) {
-        if filter != "1" && !label.contains(filter) {
+        if filter != "1" && !filter.split(',').any(|f| f == label) {
             continue;
         }
         for n in sizes.iter().copied() {

@@ -28,7 +28,7 @@
 //! `robot_gru.{w_ih,b_ih,b_hh}`, `psi_hr.{i}.{weight,bias}`, `chi_v.{i}.{weight,bias}` and, for
 //! the scalar ablation only, `attention_score.{i}.{weight,bias}`.
 
-use super::gru::{exp_f32, host, with_best_simd, BiGru, GruScratch, ZeroStateGruCell};
+use super::gru::{exp_impl, host, madd, with_best_simd, BiGru, GruScratch, ZeroStateGruCell};
 use super::{NetKind, StateBatch, ValueNet, HUMAN_DIM, ROBOT_DIM};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
@@ -440,7 +440,7 @@ impl CamRl {
                         joint: &mut host.joint,
                         attention: &mut host.attention,
                     };
-                    with_best_simd!(per_feature(sizes, parts, beta))
+                    with_best_simd!(F => per_feature::<F>(sizes, parts, beta))
                 }
                 Some(mlp) => {
                     let scores_t = mlp.forward_fm(&kappa, true)?;
@@ -506,7 +506,7 @@ struct Parts<'a> {
 /// overflow and no max subtraction: the softmax is shift-invariant), 0 on padding;
 /// λ[b, f] = Σ_i w β / Σ_i w into `joint[b, ..2H]`, attention[b, i] = mean_f w / Σ_i w.
 #[inline(always)]
-fn per_feature((b, n, f): (usize, usize, usize), p: Parts<'_>, beta: &[f32]) {
+fn per_feature<const FMA: bool>((b, n, f): (usize, usize, usize), p: Parts<'_>, beta: &[f32]) {
     let with_attention = !p.attention.is_empty();
     p.att_acc.clear();
     p.att_acc
@@ -523,18 +523,18 @@ fn per_feature((b, n, f): (usize, usize, usize), p: Parts<'_>, beta: &[f32]) {
             let be = &beta[at..at + b];
             if p.mask_hm.is_empty() {
                 for k in 0..b {
-                    let e = exp_f32(w[k]);
+                    let e = exp_impl::<FMA>(w[k]);
                     w[k] = e;
                     tot[k] += e;
-                    acc[k] += e * be[k];
+                    acc[k] = madd::<FMA>(e, be[k], acc[k]);
                 }
             } else {
                 let m = &p.mask_hm[i * b..(i + 1) * b];
                 for k in 0..b {
-                    let e = exp_f32(w[k]) * m[k];
+                    let e = exp_impl::<FMA>(w[k]) * m[k];
                     w[k] = e;
                     tot[k] += e;
-                    acc[k] += e * be[k];
+                    acc[k] = madd::<FMA>(e, be[k], acc[k]);
                 }
             }
         }
@@ -549,7 +549,7 @@ fn per_feature((b, n, f): (usize, usize, usize), p: Parts<'_>, beta: &[f32]) {
                 let w = &p.weights[j * n * b + i * b..][..b];
                 let a = &mut p.att_acc[i * b..(i + 1) * b];
                 for k in 0..b {
-                    a[k] += w[k] * tot[k];
+                    a[k] = madd::<FMA>(w[k], tot[k], a[k]);
                 }
             }
         }

@@ -187,45 +187,73 @@ impl ZeroStateGruCell {
 // ---------------------------------------------------------------------------------------------
 // Inference path: host-side fused gate arithmetic, feature-major layout.
 
-/// e^x in f32 without a libm call, branch-free so that loops over slices vectorise: Cephes'
-/// `expf` (Cody–Waite range reduction, degree-6 polynomial), relative error ≈ 2e-7; the input
-/// is clamped to [−87, 88] (no overflow, no subnormal result).
+/// a·b + c, fused (one rounding, one instruction) when `FMA` — only inside code compiled with
+/// the `fma` target feature, see [`with_best_simd`] — else as two operations.
 #[inline(always)]
-pub fn exp_f32(x: f32) -> f32 {
+pub(crate) fn madd<const FMA: bool>(a: f32, b: f32, c: f32) -> f32 {
+    if FMA {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
+/// [`exp_f32`] with the multiply–adds fused or not.
+#[inline(always)]
+pub(crate) fn exp_impl<const FMA: bool>(x: f32) -> f32 {
     // Adding 1.5·2^23 rounds to the nearest integer and leaves it in the low mantissa bits.
     const SHIFT: f32 = 12_582_912.0;
     let x = x.clamp(-87.0, 88.0);
-    let t = x * std::f32::consts::LOG2_E + SHIFT;
+    let t = madd::<FMA>(x, std::f32::consts::LOG2_E, SHIFT);
     let n = t - SHIFT;
-    let r = x - n * 0.693_359_4 - n * -2.121_944_4e-4;
-    let p = ((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
-        + 0.166_666_65)
-        * r
-        + 0.5;
-    let y = p * (r * r) + r + 1.0;
+    // Cody–Waite: r = x − n·ln 2 in two parts.
+    let r = madd::<FMA>(n, 2.121_944_4e-4, madd::<FMA>(n, -0.693_359_4, x));
+    let mut p = madd::<FMA>(1.987_569_1e-4, r, 1.398_199_9e-3);
+    p = madd::<FMA>(p, r, 8.333_452e-3);
+    p = madd::<FMA>(p, r, 4.166_579_6e-2);
+    p = madd::<FMA>(p, r, 0.166_666_65);
+    p = madd::<FMA>(p, r, 0.5);
+    let y = madd::<FMA>(p, r * r, r + 1.0);
     // 2^n: n + 127 into the exponent field (n ∈ [−126, 127] after the clamp).
     let two_n = f32::from_bits(t.to_bits().wrapping_sub(SHIFT.to_bits()).wrapping_add(127) << 23);
     y * two_n
 }
 
-/// σ(x) = 1/(1 + e^−x) via [`exp_f32`] (input clamped to ±30, where σ is 0 or 1 to 1e-13).
+/// σ(x) = 1/(1 + e^−x) via [`exp_impl`].
 #[inline(always)]
+pub(crate) fn sigmoid_impl<const FMA: bool>(x: f32) -> f32 {
+    1.0 / (1.0 + exp_impl::<FMA>(-x))
+}
+
+/// tanh(x) = 1 − 2/(e^{2x} + 1) via [`exp_impl`].
+#[inline(always)]
+pub(crate) fn tanh_impl<const FMA: bool>(x: f32) -> f32 {
+    1.0 - 2.0 / (exp_impl::<FMA>(2.0 * x) + 1.0)
+}
+
+/// e^x in f32 without a libm call, branch-free so that loops over slices vectorise: Cephes'
+/// `expf` (Cody–Waite range reduction, degree-6 polynomial), relative error ≈ 2e-7; the input
+/// is clamped to [−87, 88] (no overflow, no subnormal result).
+pub fn exp_f32(x: f32) -> f32 {
+    exp_impl::<false>(x)
+}
+
+/// σ(x) = 1/(1 + e^−x) via [`exp_f32`] (absolute error ≈ 1e-7).
 pub fn sigmoid_f32(x: f32) -> f32 {
-    1.0 / (1.0 + exp_f32(-x.clamp(-30.0, 30.0)))
+    sigmoid_impl::<false>(x)
 }
 
-/// tanh(x) = 1 − 2/(e^{2x} + 1) via [`exp_f32`] (absolute error ≈ 1e-7; input clamped to
-/// ±10, where tanh is ±1 in f32).
-#[inline(always)]
+/// tanh(x) = 1 − 2/(e^{2x} + 1) via [`exp_f32`] (absolute error ≈ 2e-7).
 pub fn tanh_f32(x: f32) -> f32 {
-    1.0 - 2.0 / (exp_f32(2.0 * x.clamp(-10.0, 10.0)) + 1.0)
+    tanh_impl::<false>(x)
 }
 
-/// Runs `$body` compiled for AVX2 + FMA when the CPU has them (checked once, cached by std),
-/// else for the baseline target: the hot loops are plain Rust, so this only changes how wide
-/// the compiler may vectorise them.
+/// Evaluates `$body` compiled for AVX2 + FMA when the CPU has them (detected once, cached by
+/// std), with the const `$fma` = true, else for the baseline target with `$fma` = false. The
+/// hot loops are plain Rust: this only changes how wide the compiler may vectorise them and
+/// whether [`madd`] fuses.
 macro_rules! with_best_simd {
-    ($body:expr) => {{
+    ($fma:ident => $body:expr) => {{
         #[cfg(target_arch = "x86_64")]
         {
             #[target_feature(enable = "avx2,fma")]
@@ -233,14 +261,17 @@ macro_rules! with_best_simd {
                 f()
             }
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                const $fma: bool = true;
                 // SAFETY: the CPU supports AVX2 and FMA (checked just above).
                 unsafe { avx2(|| $body) }
             } else {
+                const $fma: bool = false;
                 $body
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
+            const $fma: bool = false;
             $body
         }
     }};
@@ -289,12 +320,13 @@ struct Dims {
 
 /// One row of the fused step: B lanes of one hidden unit of one direction. `GH`: `gh` holds
 /// W_hh·h (else h = 0 and it is empty); `MASK`: `m` holds the step mask (else no padding).
+/// The r, z parts of b_hh are already in `gi`; `b_n` is b_hn.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn gru_lanes<const GH: bool, const MASK: bool>(
+fn gru_lanes<const FMA: bool, const GH: bool, const MASK: bool>(
     gi: [&[f32]; 3],
     gh: [&[f32]; 3],
-    bias: [f32; 3],
+    b_n: f32,
     m: &[f32],
     h: &mut [f32],
     scale: &[f32],
@@ -315,12 +347,12 @@ fn gru_lanes<const GH: bool, const MASK: bool>(
         } else {
             (0.0, 0.0, 0.0)
         };
-        let r = sigmoid_f32(gi_r[k] + hr + bias[0]);
-        let z = sigmoid_f32(gi_z[k] + hz + bias[1]);
-        let cand = tanh_f32(gi_n[k] + r * (hn + bias[2]));
-        let mut new = cand + z * (h[k] - cand);
+        let r = sigmoid_impl::<FMA>(gi_r[k] + hr);
+        let z = sigmoid_impl::<FMA>(gi_z[k] + hz);
+        let cand = tanh_impl::<FMA>(madd::<FMA>(r, hn + b_n, gi_n[k]));
+        let mut new = madd::<FMA>(z, h[k] - cand, cand);
         if MASK {
-            new = h[k] + m[k] * (new - h[k]);
+            new = madd::<FMA>(m[k], new - h[k], h[k]);
         }
         h[k] = new;
         out[k] = new * scale[k];
@@ -333,7 +365,7 @@ fn gru_lanes<const GH: bool, const MASK: bool>(
 /// `out[(d·H + j), pos·B + b]` = h ⊙ scale (out `[2H, N·B]`).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn gru_step(
+fn gru_step<const FMA: bool>(
     dims: Dims,
     t: usize,
     gi: &[f32],
@@ -353,17 +385,23 @@ fn gru_step(
             let gate = |i: usize| d * g + i * h + j;
             let gi_rows = [0, 1, 2].map(|i| &gi[gate(i) * n * b + t * b..][..b]);
             let gh_rows = [0, 1, 2].map(|i| gh.map_or(&[][..], |gh| &gh[gate(i) * b..][..b]));
-            let bias = [0, 1, 2].map(|i| b_hh[gate(i)]);
+            let b_n = b_hh[gate(2)];
             let hrow = &mut state[(d * h + j) * b..][..b];
             let sc = &scale[(d * h + j) * b..][..b];
             let dst = &mut out[(d * h + j) * n * b + pos * b..][..b];
             match (gh.is_some(), masks.is_some()) {
-                (true, false) => gru_lanes::<true, false>(gi_rows, gh_rows, bias, m, hrow, sc, dst),
-                (true, true) => gru_lanes::<true, true>(gi_rows, gh_rows, bias, m, hrow, sc, dst),
-                (false, false) => {
-                    gru_lanes::<false, false>(gi_rows, gh_rows, bias, m, hrow, sc, dst)
+                (true, false) => {
+                    gru_lanes::<FMA, true, false>(gi_rows, gh_rows, b_n, m, hrow, sc, dst)
                 }
-                (false, true) => gru_lanes::<false, true>(gi_rows, gh_rows, bias, m, hrow, sc, dst),
+                (true, true) => {
+                    gru_lanes::<FMA, true, true>(gi_rows, gh_rows, b_n, m, hrow, sc, dst)
+                }
+                (false, false) => {
+                    gru_lanes::<FMA, false, false>(gi_rows, gh_rows, b_n, m, hrow, sc, dst)
+                }
+                (false, true) => {
+                    gru_lanes::<FMA, false, true>(gi_rows, gh_rows, b_n, m, hrow, sc, dst)
+                }
             }
         }
     }
@@ -420,18 +458,21 @@ impl BiGru {
             }
         }
         let xs = Tensor::f_from_slice(xs)?.f_view([2, (f + 1) as i64, (n * b) as i64])?;
-        let w_ih = Tensor::f_cat(
+        // The ones row's weights: b_ih plus the r, z part of b_hh (both simply add there).
+        let b_hh_t = Tensor::f_stack(&self.b_hh, 0)?;
+        let b_ih_t = Tensor::f_stack(&self.b_ih, 0)?;
+        let bias = Tensor::f_cat(
             &[
-                Tensor::f_stack(&self.w_ih, 0)?,
-                Tensor::f_stack(&self.b_ih, 0)?.f_unsqueeze(2)?,
+                b_ih_t.f_narrow(1, 0, 2 * h as i64)? + b_hh_t.f_narrow(1, 0, 2 * h as i64)?,
+                b_ih_t.f_narrow(1, 2 * h as i64, h as i64)?,
             ],
-            2,
+            1,
         )?;
+        let w_ih = Tensor::f_cat(&[Tensor::f_stack(&self.w_ih, 0)?, bias.f_unsqueeze(2)?], 2)?;
         let gi_t = w_ih.f_bmm(&xs)?;
         let mut gi_buf = Vec::new();
         let gi = host(&gi_t, &mut gi_buf)?;
         let w_hh = Tensor::f_stack(&self.w_hh, 0)?;
-        let b_hh_t = Tensor::f_stack(&self.b_hh, 0)?;
         let mut b_hh_buf = Vec::new();
         let b_hh = host(&b_hh_t, &mut b_hh_buf)?;
         if let Some(m) = mask {
@@ -450,12 +491,12 @@ impl BiGru {
         for t in 0..n {
             let masks = mask.map(|_| &scratch.masks[t * 2 * b..(t + 1) * 2 * b]);
             if t == 0 {
-                with_best_simd!(gru_step(dims, 0, gi, None, b_hh, state, masks, scale, out));
+                with_best_simd!(F => gru_step::<F>(dims, 0, gi, None, b_hh, state, masks, scale, out));
             } else {
                 let st = Tensor::f_from_slice(state)?.f_view([2, h as i64, b as i64])?;
                 let gh_t = w_hh.f_bmm(&st)?;
                 let gh = host(&gh_t, &mut scratch.copy)?;
-                with_best_simd!(gru_step(
+                with_best_simd!(F => gru_step::<F>(
                     dims,
                     t,
                     gi,
@@ -474,16 +515,16 @@ impl BiGru {
 
 /// The gates of [`ZeroStateGruCell::infer`]: rows `gi` `[·, 3G]` → `out` `[·, G]`.
 #[inline(always)]
-fn zero_state_gates(gi: &[f32], bias: &[f32], g: usize, out: &mut [f32]) {
+fn zero_state_gates<const FMA: bool>(gi: &[f32], bias: &[f32], g: usize, out: &mut [f32]) {
     let (b_r, b_z, b_n) = (&bias[..g], &bias[g..2 * g], &bias[2 * g..3 * g]);
     for (row, dst) in gi.chunks_exact(3 * g).zip(out.chunks_exact_mut(g)) {
         let (gi_r, gi_z, gi_n) = (&row[..g], &row[g..2 * g], &row[2 * g..3 * g]);
         let dst = &mut dst[..g];
         for j in 0..g {
-            let r = sigmoid_f32(gi_r[j] + b_r[j]);
-            let z = sigmoid_f32(gi_z[j] + b_z[j]);
-            let n = tanh_f32(gi_n[j] + r * b_n[j]);
-            dst[j] = n - z * n;
+            let r = sigmoid_impl::<FMA>(gi_r[j] + b_r[j]);
+            let z = sigmoid_impl::<FMA>(gi_z[j] + b_z[j]);
+            let n = tanh_impl::<FMA>(madd::<FMA>(r, b_n[j], gi_n[j]));
+            dst[j] = madd::<FMA>(-z, n, n);
         }
     }
 }
@@ -505,7 +546,7 @@ impl ZeroStateGruCell {
                 "ZeroStateGruCell::infer: bias too short".into(),
             ));
         }
-        with_best_simd!(zero_state_gates(gi, bias, g, out));
+        with_best_simd!(F => zero_state_gates::<F>(gi, bias, g, out));
         Ok(())
     }
 }
@@ -575,6 +616,10 @@ mod tests {
             let s = 1.0 / (1.0 + (-x).exp());
             assert!((sigmoid_f32(x) - s).abs() < 2e-7, "sigmoid({x})");
             assert!((tanh_f32(x) - x.tanh()).abs() < 3e-7, "tanh({x})");
+            // The fused variant (what AVX2 + FMA machines run) is as accurate.
+            assert!(((exp_impl::<true>(x) - e) / e).abs() < 5e-7, "fused exp({x})");
+            assert!((sigmoid_impl::<true>(x) - s).abs() < 2e-7, "fused sigmoid({x})");
+            assert!((tanh_impl::<true>(x) - x.tanh()).abs() < 3e-7, "fused tanh({x})");
             x += 0.0137;
         }
         assert!(exp_f32(f32::NAN).is_nan());
