@@ -583,3 +583,62 @@ fn goal_event(inputs: &Inputs, msg: PoseStamped, received: f64) -> Event {
         ),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ros2_client::ParameterValue as P;
+
+    #[test]
+    fn parameter_updates_revalidate_the_whole_config_and_refuse_static_changes() {
+        let params = super::super::super::nav_params::params_with(&[]).expect("params");
+        let (tx, rx) = sync_channel(4);
+        let action = parameter_action(params, tx);
+        // Declaration replays every current value: accepted, nothing sent.
+        assert_eq!(action("max_speed", &P::Double(1.0)), Ok(()));
+        assert_eq!(action("control_period", &P::Double(0.25)), Ok(()));
+        assert!(rx.try_recv().is_err());
+        // A dynamic change goes to the control thread as a whole new config.
+        assert_eq!(action("max_speed", &P::Double(0.5)), Ok(()));
+        match rx.try_recv() {
+            Ok(Event::Config(cfg)) => assert_eq!(cfg.nav.max_speed, 0.5),
+            other => panic!("want a Config event, got {other:?}"),
+        }
+        // The new value is now the current one.
+        assert_eq!(action("max_speed", &P::Double(0.5)), Ok(()));
+        assert!(rx.try_recv().is_err());
+        // Static, out of range, wrong type, unknown: refused, nothing sent.
+        assert!(action("control_period", &P::Double(0.1)).is_err());
+        assert!(action("max_speed", &P::Double(50.0)).is_err());
+        assert!(action("max_speed", &P::String("fast".into())).is_err());
+        assert!(action("no_such_parameter", &P::Double(1.0)).is_err());
+        assert!(rx.try_recv().is_err());
+    }
+
+    #[test]
+    fn topics_resolve_in_the_namespace_without_remapping() {
+        let args =
+            RosArgs::parse(["camrl_nav", "--ros-args", "-r", "__ns:=/robot1"]).expect("args");
+        let setup = NavNodeSetup::from_ros_args(&args).expect("setup");
+        let t = &setup.topics;
+        assert_eq!(t.cmd_vel.as_str(), "/robot1/cmd_vel");
+        assert_eq!(t.humans.as_str(), "/robot1/humans");
+        assert_eq!(t.odom.as_str(), "/robot1/odom");
+        assert_eq!(t.goal_pose.as_str(), "/robot1/goal_pose");
+        assert_eq!(t.markers.as_str(), "/robot1/camrl_nav/markers");
+        assert_eq!(t.diagnostics.as_str(), "/diagnostics");
+        assert_eq!(setup.identity.fully_qualified_name(), "/robot1/camrl_nav");
+        let args = RosArgs::parse([
+            "camrl_nav",
+            "--ros-args",
+            "-p",
+            "input_format:=people",
+            "-r",
+            "__node:=nav2",
+        ])
+        .expect("args");
+        let setup = NavNodeSetup::from_ros_args(&args).expect("setup");
+        assert_eq!(setup.topics.humans.as_str(), "/people");
+        assert_eq!(setup.topics.markers.as_str(), "/nav2/markers");
+    }
+}
