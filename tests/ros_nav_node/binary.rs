@@ -187,17 +187,20 @@ async fn the_binary_runs_with_ros_args_remaps_and_stops_cleanly_on_sigterm() {
 // Documentation and example files.
 
 #[test]
-fn docs_parameter_table_equals_the_generated_one() {
-    let docs = std::fs::read_to_string(root().join("docs/ros.md")).expect("docs/ros.md");
-    let begin = "<!-- camrl_nav params begin -->\n";
-    let end = "<!-- camrl_nav params end -->";
-    let start = docs.find(begin).expect("begin marker") + begin.len();
-    let stop = docs[start..].find(end).expect("end marker") + start;
-    assert_eq!(
-        &docs[start..stop],
-        markdown_table(NAV_PARAMS),
-        "docs/ros.md is stale: regenerate with `camrl_nav --print-param-table`"
-    );
+fn docs_parameter_tables_equal_the_generated_one() {
+    // The README and docs/ros.md both carry the table; neither may drift from the code.
+    for file in ["README.md", "docs/ros.md"] {
+        let docs = std::fs::read_to_string(root().join(file)).expect(file);
+        let begin = "<!-- camrl_nav params begin -->\n";
+        let end = "<!-- camrl_nav params end -->";
+        let start = docs.find(begin).unwrap_or_else(|| panic!("{file}: no begin marker")) + begin.len();
+        let stop = docs[start..].find(end).unwrap_or_else(|| panic!("{file}: no end marker")) + start;
+        assert_eq!(
+            &docs[start..stop],
+            markdown_table(NAV_PARAMS),
+            "{file} is stale: regenerate with `camrl_nav --print-param-table`"
+        );
+    }
 }
 
 #[test]
