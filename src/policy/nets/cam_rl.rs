@@ -138,19 +138,22 @@ impl Mlp {
         Mlp { layers }
     }
 
-    /// Feature-major: `[in, M]` → `[out, M]` (W x + b per column), for the fused path. With
-    /// `last_bias` false the last layer's bias is left out (the caller adds it where cheaper).
-    fn forward_fm(&self, x: &Tensor, last_bias: bool) -> Result<Tensor, TchError> {
+    /// Feature-major: `[in + 1, M]` → `[out, M]` (W x + b per column), for the fused path.
+    /// The input's last row is all ones: the first layer's bias rides on it (one `mm`, where
+    /// an `addmm` would first copy the broadcast bias into its whole output). With `last_bias`
+    /// false the last layer's bias is left out (the caller adds it where cheaper).
+    fn forward_fm(&self, x_ones: &Tensor, last_bias: bool) -> Result<Tensor, TchError> {
         let last = self.layers.len().saturating_sub(1);
-        let mut y = x.shallow_clone();
+        let mut y = x_ones.shallow_clone();
         for (i, (w, b)) in self.layers.iter().enumerate() {
+            y = match (i, i == last) {
+                (0, true) if !last_bias => w.f_mm(&y.f_narrow(0, 0, w.size()[1])?)?,
+                (0, _) => Tensor::f_cat(&[w, &b.f_unsqueeze(1)?], 1)?.f_mm(&y)?,
+                (_, true) if !last_bias => w.f_mm(&y)?,
+                _ => b.f_unsqueeze(1)?.f_addmm(w, &y)?,
+            };
             if i < last {
-                y = b.f_unsqueeze(1)?.f_addmm(w, &y)?;
                 let _ = y.f_relu_()?;
-            } else if last_bias {
-                y = b.f_unsqueeze(1)?.f_addmm(w, &y)?;
-            } else {
-                y = w.f_mm(&y)?;
             }
         }
         Ok(y)
@@ -423,7 +426,11 @@ impl CamRl {
                 *has = m.iter().any(|&v| v > 0.5);
             }
             // 4. β = ψ_hr(κ), feature-major: [2H, N·B] = W₂ relu(W₁ κ + b₁) + b₂.
-            let kappa = Tensor::f_from_slice(&host.kappa)?.f_view([f as i64, (n * b) as i64])?;
+            // κ gets a row of ones for the first layers' biases (see `Mlp::forward_fm`).
+            host.kappa.truncate(f * n * b);
+            host.kappa.resize((f + 1) * n * b, 1.0);
+            let kappa =
+                Tensor::f_from_slice(&host.kappa)?.f_view([(f + 1) as i64, (n * b) as i64])?;
             // β without its bias b₂: Σ_i α_i = 1, so b₂ is added to λ once per state instead.
             let beta_t = self.psi_hr.forward_fm(&kappa, false)?;
             let beta = host_of(&beta_t, c2)?;

@@ -426,7 +426,7 @@ impl BiGru {
     ) -> Result<(), TchError> {
         let h = self.hidden as usize;
         let f = self.w_ih[0].size().get(1).copied().unwrap_or(0) as usize;
-        out.clear();
+        // Every element is written below (each position once per direction): no zero fill.
         out.resize(2 * h * n * b, 0.0);
         if n == 0 || b == 0 {
             return Ok(());
@@ -443,7 +443,6 @@ impl BiGru {
         // Input projections, feature-major: W [2, 3H, F + 1] × xs [2, F + 1, N·B] (backward
         // direction reversed; a row of ones carries b_ih) in one `bmm`.
         let xs = &mut scratch.xs;
-        xs.clear();
         xs.resize(2 * (f + 1) * n * b, 0.0);
         for d in 0..2 {
             for t in 0..n {
