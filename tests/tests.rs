@@ -18,3 +18,6 @@ mod ros_nav_node;
 // camrl_nav against Cyclone DDS (Python peer, scripts/cyclone_peer.py): sim-time inputs in; Twist/TwistStamped, markers, diagnostics decoded out.
 #[cfg(feature = "ros")]
 mod ros_interop;
+// Closed loop over DDS, separate processes: camrl_crowd_sim (lockstep) + camrl_nav (tick_on_input) reproduce the in-process evaluation case by case (ORCA, learned CAM-RL; 20 cases).
+#[cfg(feature = "ros")]
+mod closed_loop;

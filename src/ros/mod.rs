@@ -35,6 +35,7 @@
 mod clock;
 pub mod convert;
 mod convert_nav;
+mod convert_sim;
 pub mod msgs;
 mod names;
 pub mod nav_params;
@@ -45,6 +46,7 @@ mod params;
 mod participant;
 pub mod qos;
 mod ros_args;
+pub mod sim_params;
 
 pub use clock::{
     create_clock_publisher, create_clock_subscription, follow_clock, ClockUpdate, RosClock,

@@ -11,3 +11,4 @@
 
 mod nav_control;
 pub mod nav_node;
+pub mod sim_node;
