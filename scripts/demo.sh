@@ -1,10 +1,7 @@
 #!/usr/bin/env bash
-# The main job: evaluates the ORCA robot on the paper preset (circle crossing, 10 humans,
-# 500 test cases) and prints the metrics table; writes the JSON report and one trajectory plot.
+# The main job: the closed-loop demo. `camrl_nav` (the shipped CAM-RL model) and
+# `camrl_crowd_sim` (paper preset) run as two processes over loopback-only DDS inside a
+# network namespace; a few episodes, the metrics table, a trajectory plot. See
+# scripts/demo_closed_loop.sh for its options and docs/closed_loop.md for how it works.
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-cd "$root"
-./scripts/setup.sh
-cargo build --release --bin camrl
-./target/release/camrl eval --policy orca --scenario circle --humans 10 --cases 500 --preset paper
-./target/release/camrl sim --policy orca --scenario circle --humans 10 --case 0 --plot runs/demo/orca_case0.png
+exec "$(cd "$(dirname "$0")" && pwd)/demo_closed_loop.sh" "$@"

@@ -20,13 +20,13 @@
 //! - `ros` / `bag` (feature `ros`): message mirrors, parameters, the nodes, rosbag2 MCAP.
 #![deny(missing_docs)]
 
-pub mod geometry;
-pub mod sim;
-pub mod policy;
-pub mod train;
-pub mod eval;
-pub mod nav;
-#[cfg(feature = "ros")]
-pub mod ros;
 #[cfg(feature = "ros")]
 pub mod bag;
+pub mod eval;
+pub mod geometry;
+pub mod nav;
+pub mod policy;
+#[cfg(feature = "ros")]
+pub mod ros;
+pub mod sim;
+pub mod train;

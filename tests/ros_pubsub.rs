@@ -144,7 +144,11 @@ async fn twist_from_cyclone_dds_reaches_a_camrl_subscription() {
         .is_ok_and(|o| o.status.success());
     // The test command installs the peer (scripts/setup.sh); without it this interop check
     // cannot run, which is a failure, not a skip.
-    assert!(has_cyclone, "no cyclonedds in {} — run scripts/setup.sh", python.display());
+    assert!(
+        has_cyclone,
+        "no cyclonedds in {} — run scripts/setup.sh",
+        python.display()
+    );
     // Loopback only (DESIGN §8): the repo's Cyclone config unless the caller set one.
     let config = std::env::var("CYCLONEDDS_URI").unwrap_or_else(|_| {
         format!(

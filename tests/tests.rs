@@ -9,15 +9,15 @@ mod train_smoke;
 // ROS 2 over loopback DDS: Twist round trips camrl -> camrl and Cyclone DDS -> camrl on resolved topics (5 s timeouts).
 #[cfg(feature = "ros")]
 mod ros_pubsub;
-// rosbag2 MCAP bags: record a simulated episode, read it back against the simulation, replay it through the navigator (ORCA reproduces its commands), damaged files, rosbags cross-check.
-#[cfg(feature = "ros")]
-mod bag_replay;
 // The camrl_nav node over loopback DDS: watchdog, goal, invalid input, lockstep, model file, names, the binary's --ros-args and exit codes, param docs.
 #[cfg(feature = "ros")]
 mod ros_nav_node;
 // camrl_nav against Cyclone DDS (Python peer, scripts/cyclone_peer.py): sim-time inputs in; Twist/TwistStamped, markers, diagnostics decoded out.
 #[cfg(feature = "ros")]
 mod ros_interop;
+// rosbag2 MCAP bags: record a simulated episode, read it back against the simulation, replay it through the navigator (ORCA reproduces its commands), damaged files, rosbags cross-check.
+#[cfg(feature = "ros")]
+mod bag_replay;
 // Closed loop over DDS, separate processes: camrl_crowd_sim (lockstep) + camrl_nav (tick_on_input) reproduce the in-process evaluation case by case (ORCA, learned CAM-RL; 20 cases).
 #[cfg(feature = "ros")]
 mod closed_loop;

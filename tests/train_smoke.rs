@@ -6,7 +6,12 @@ use camrl::train::{read_log, train, RunOptions, TrainConfig};
 use std::path::Path;
 
 fn tiny(dir: &Path, name: &str) -> TrainConfig {
-    let mut c = TrainConfig { name: name.into(), output_dir: dir.to_path_buf(), humans: 5, ..Default::default() };
+    let mut c = TrainConfig {
+        name: name.into(),
+        output_dir: dir.to_path_buf(),
+        humans: 5,
+        ..Default::default()
+    };
     c.imitation.episodes = 30;
     c.imitation.epochs = 4;
     c.rl.episodes = 8;
@@ -35,19 +40,29 @@ fn weights(path: &Path) -> Vec<(String, Vec<u32>)> {
 fn tiny_training_run_learns_saves_and_resumes_identically() {
     tch::set_num_threads(1);
     let dir = tempfile::tempdir().unwrap();
-    let opts = RunOptions { progress: false, ..Default::default() };
+    let opts = RunOptions {
+        progress: false,
+        ..Default::default()
+    };
 
     // Uninterrupted.
     let full = train(&tiny(dir.path(), "full"), &opts).expect("training runs");
     let (first, last) = full.imitation_loss.expect("imitation ran");
-    assert!(last < first, "imitation loss did not fall: {first} -> {last}");
+    assert!(
+        last < first,
+        "imitation loss did not fall: {first} -> {last}"
+    );
     assert_eq!(full.rl_episodes_done, 8);
     assert!(full.demos.as_ref().is_some_and(|d| d.transitions > 0));
     let rows = read_log(&full.run_dir.join("log.csv")).unwrap();
     assert_eq!(rows.iter().filter(|r| r.phase == "rl").count(), 8);
     assert_eq!(rows.iter().filter(|r| r.phase == "il_epoch").count(), 4);
     // Validations: after imitation (episode 0), then every 4 RL episodes.
-    let val: Vec<usize> = rows.iter().filter(|r| r.phase == "val").map(|r| r.episode).collect();
+    let val: Vec<usize> = rows
+        .iter()
+        .filter(|r| r.phase == "val")
+        .map(|r| r.episode)
+        .collect();
     assert_eq!(val, vec![0, 4, 8]);
     assert!(full.run_dir.join("imitation.safetensors").exists());
     assert!(full.best_model_path.as_ref().is_some_and(|p| p.exists()));
@@ -65,26 +80,67 @@ fn tiny_training_run_learns_saves_and_resumes_identically() {
     // (log rows and a checkpoint for episode 3 are written), then put the episode-2
     // checkpoint back, as if the process had died just before its next checkpoint.
     let cfg = tiny(dir.path(), "resumed");
-    let part = train(&cfg, &RunOptions { stop_after: Some(2), ..opts.clone() }).unwrap();
+    let part = train(
+        &cfg,
+        &RunOptions {
+            stop_after: Some(2),
+            ..opts.clone()
+        },
+    )
+    .unwrap();
     assert_eq!(part.rl_episodes_done, 2);
     let ckpt = part.run_dir.join("checkpoint");
     let saved = dir.path().join("saved_checkpoint");
     copy_dir(&ckpt, &saved);
-    let more = train(&cfg, &RunOptions { resume: true, stop_after: Some(3), ..opts.clone() }).unwrap();
+    let more = train(
+        &cfg,
+        &RunOptions {
+            resume: true,
+            stop_after: Some(3),
+            ..opts.clone()
+        },
+    )
+    .unwrap();
     assert_eq!(more.rl_episodes_done, 3);
     std::fs::remove_dir_all(&ckpt).unwrap();
     copy_dir(&saved, &ckpt);
-    let done = train(&cfg, &RunOptions { resume: true, ..opts.clone() }).unwrap();
+    let done = train(
+        &cfg,
+        &RunOptions {
+            resume: true,
+            ..opts.clone()
+        },
+    )
+    .unwrap();
     assert_eq!(done.rl_episodes_done, 8);
-    assert_eq!(weights(&done.model_path), w, "resumed run differs from the uninterrupted one");
+    assert_eq!(
+        weights(&done.model_path),
+        w,
+        "resumed run differs from the uninterrupted one"
+    );
     let rows2 = read_log(&done.run_dir.join("log.csv")).unwrap();
     let strip = |rs: &[camrl::train::LogRow]| {
-        rs.iter().map(|r| (r.phase.clone(), r.episode, r.success, r.loss.map(|l| (l * 1e6).round()))).collect::<Vec<_>>()
+        rs.iter()
+            .map(|r| {
+                (
+                    r.phase.clone(),
+                    r.episode,
+                    r.success,
+                    r.loss.map(|l| (l * 1e6).round()),
+                )
+            })
+            .collect::<Vec<_>>()
     };
     assert_eq!(strip(&rows2), strip(&rows));
 
     // Resuming a run without a checkpoint is a clear error.
-    let none = train(&tiny(dir.path(), "none"), &RunOptions { resume: true, ..opts });
+    let none = train(
+        &tiny(dir.path(), "none"),
+        &RunOptions {
+            resume: true,
+            ..opts
+        },
+    );
     assert!(none.unwrap_err().to_string().contains("no checkpoint"));
 }
 

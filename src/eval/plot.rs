@@ -7,13 +7,25 @@ use plotters::prelude::*;
 use std::path::Path;
 
 /// Draws `traj` into a PNG at `path` with `title` on top. Discs are drawn every `every` steps.
-pub fn plot_trajectory(traj: &Trajectory, title: &str, path: &Path, every: usize) -> Result<(), EvalError> {
-    let err = |e: String| EvalError::Plot { path: path.display().to_string(), reason: e };
+pub fn plot_trajectory(
+    traj: &Trajectory,
+    title: &str,
+    path: &Path,
+    every: usize,
+) -> Result<(), EvalError> {
+    let err = |e: String| EvalError::Plot {
+        path: path.display().to_string(),
+        reason: e,
+    };
     let every = every.max(1);
     // Bounds over every position, padded by a metre, square aspect.
     let mut lo = (f64::INFINITY, f64::INFINITY);
     let mut hi = (f64::NEG_INFINITY, f64::NEG_INFINITY);
-    let all = traj.robot.iter().chain(traj.humans.iter().flatten()).chain(std::iter::once(&traj.robot_goal));
+    let all = traj
+        .robot
+        .iter()
+        .chain(traj.humans.iter().flatten())
+        .chain(std::iter::once(&traj.robot_goal));
     for p in all {
         lo = (lo.0.min(p.x), lo.1.min(p.y));
         hi = (hi.0.max(p.x), hi.1.max(p.y));
@@ -47,14 +59,24 @@ pub fn plot_trajectory(traj: &Trajectory, title: &str, path: &Path, every: usize
     for h in 0..n_humans {
         let color = Palette99::pick(h).to_rgba();
         let pts: Vec<(f64, f64)> = traj.humans.iter().map(|s| (s[h].x, s[h].y)).collect();
-        chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2))).map_err(|e| err(e.to_string()))?;
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(|e| err(e.to_string()))?;
         let r_px = (traj.human_radii[h] * px_per_m).round().max(2.0) as i32;
         chart
-            .draw_series(pts.iter().step_by(every).map(|&p| Circle::new(p, r_px, color.mix(0.35).stroke_width(1))))
+            .draw_series(
+                pts.iter()
+                    .step_by(every)
+                    .map(|&p| Circle::new(p, r_px, color.mix(0.35).stroke_width(1))),
+            )
             .map_err(|e| err(e.to_string()))?;
         if let Some(&(x, y)) = pts.first() {
             chart
-                .draw_series(std::iter::once(Text::new(format!("{h}"), (x - 0.3, y - 0.3), ("sans-serif", 16))))
+                .draw_series(std::iter::once(Text::new(
+                    format!("{h}"),
+                    (x - 0.3, y - 0.3),
+                    ("sans-serif", 16),
+                )))
                 .map_err(|e| err(e.to_string()))?;
         }
     }
@@ -66,13 +88,29 @@ pub fn plot_trajectory(traj: &Trajectory, title: &str, path: &Path, every: usize
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3)));
     let r_px = (traj.robot_radius * px_per_m).round().max(2.0) as i32;
     chart
-        .draw_series(robot.iter().step_by(every).map(|&p| Circle::new(p, r_px, RGBColor(230, 160, 0).filled())))
+        .draw_series(
+            robot
+                .iter()
+                .step_by(every)
+                .map(|&p| Circle::new(p, r_px, RGBColor(230, 160, 0).filled())),
+        )
         .map_err(|e| err(e.to_string()))?;
     // Time labels on the robot's discs.
     chart
-        .draw_series(robot.iter().enumerate().step_by(every * 2).skip(1).map(|(i, &(x, y))| {
-            Text::new(format!("{:.0}s", i as f64 * traj.time_step), (x + 0.35, y), ("sans-serif", 13))
-        }))
+        .draw_series(
+            robot
+                .iter()
+                .enumerate()
+                .step_by(every * 2)
+                .skip(1)
+                .map(|(i, &(x, y))| {
+                    Text::new(
+                        format!("{:.0}s", i as f64 * traj.time_step),
+                        (x + 0.35, y),
+                        ("sans-serif", 13),
+                    )
+                }),
+        )
         .map_err(|e| err(e.to_string()))?;
     let g = (traj.robot_goal.x, traj.robot_goal.y);
     chart
@@ -116,15 +154,27 @@ pub struct Panel {
 
 /// Draws panels stacked vertically into a PNG (learning curves).
 pub fn plot_curves(panels: &[Panel], path: &Path) -> Result<(), EvalError> {
-    let err = |e: String| EvalError::Plot { path: path.display().to_string(), reason: e };
+    let err = |e: String| EvalError::Plot {
+        path: path.display().to_string(),
+        reason: e,
+    };
     if panels.is_empty() {
         return Err(err("nothing to plot".into()));
     }
     let root = BitMapBackend::new(path, (1000, 320 * panels.len() as u32)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     for (area, panel) in root.split_evenly((panels.len(), 1)).iter().zip(panels) {
-        let pts = panel.series.iter().flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        let pts = panel
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|p| p.0.is_finite() && p.1.is_finite());
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
         for &(x, y) in pts {
             x0 = x0.min(x);
             x1 = x1.max(x);
@@ -153,7 +203,12 @@ pub fn plot_curves(panels: &[Panel], path: &Path) -> Result<(), EvalError> {
             .map_err(|e| err(e.to_string()))?;
         for (i, s) in panel.series.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
-            let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+            let pts: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
             let legend_color = color;
             if s.markers {
                 chart
@@ -166,7 +221,9 @@ pub fn plot_curves(panels: &[Panel], path: &Path) -> Result<(), EvalError> {
                     .draw_series(LineSeries::new(pts, color.stroke_width(2)))
                     .map_err(|e| err(e.to_string()))?
                     .label(s.label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], legend_color.stroke_width(2)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], legend_color.stroke_width(2))
+                    });
             }
         }
         chart

@@ -54,17 +54,27 @@ impl EvalReport {
             reason: e.to_string(),
         })?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| EvalError::Io { path: dir.display().to_string(), reason: e.to_string() })?;
+            std::fs::create_dir_all(dir).map_err(|e| EvalError::Io {
+                path: dir.display().to_string(),
+                reason: e.to_string(),
+            })?;
         }
-        std::fs::write(path, text).map_err(|e| EvalError::Io { path: path.display().to_string(), reason: e.to_string() })
+        std::fs::write(path, text).map_err(|e| EvalError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })
     }
 
     /// Reads a report written by [`EvalReport::write_json`].
     pub fn read_json(path: &Path) -> Result<Self, EvalError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| EvalError::Io { path: path.display().to_string(), reason: e.to_string() })?;
-        serde_json::from_str(&text).map_err(|e| EvalError::Io { path: path.display().to_string(), reason: e.to_string() })
+        let text = std::fs::read_to_string(path).map_err(|e| EvalError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        serde_json::from_str(&text).map_err(|e| EvalError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })
     }
 }
 
@@ -126,10 +136,20 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("r.json");
         report.write_json(&path).unwrap();
-        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
         for key in [
-            "success_rate", "collision_rate", "timeout_rate", "mean_time", "mean_path_length",
-            "discomfort_frequency", "min_separation", "scenario", "preset", "policy", "seeds",
+            "success_rate",
+            "collision_rate",
+            "timeout_rate",
+            "mean_time",
+            "mean_path_length",
+            "discomfort_frequency",
+            "min_separation",
+            "scenario",
+            "preset",
+            "policy",
+            "seeds",
         ] {
             assert!(v.get(key).is_some(), "missing key {key}");
         }

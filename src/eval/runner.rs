@@ -9,7 +9,9 @@
 
 use super::report::EvalReport;
 use super::EvalError;
-use crate::sim::{case_seed, run_episode, scenario, EpisodeRecord, Phase, RobotPolicy, ScenarioKind, SimConfig};
+use crate::sim::{
+    case_seed, run_episode, scenario, EpisodeRecord, Phase, RobotPolicy, ScenarioKind, SimConfig,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -43,9 +45,13 @@ pub fn evaluate(
     threads: usize,
     progress: bool,
 ) -> Result<EvalReport, EvalError> {
-    spec.sim.validate().map_err(|e| EvalError::Config(e.to_string()))?;
+    spec.sim
+        .validate()
+        .map_err(|e| EvalError::Config(e.to_string()))?;
     let threads = if threads == 0 {
-        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
     } else {
         threads
     }
@@ -53,11 +59,16 @@ pub fn evaluate(
     let bar = if progress {
         let b = ProgressBar::new(spec.cases as u64);
         b.set_style(
-            ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} cases {per_sec} eta {eta} {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
+            ProgressStyle::with_template(
+                "{prefix} [{bar:30}] {pos}/{len} cases {per_sec} eta {eta} {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
         );
-        b.set_prefix(format!("eval {policy_name} {} {}h", spec.scenario, spec.n_humans));
+        b.set_prefix(format!(
+            "eval {policy_name} {} {}h",
+            spec.scenario, spec.n_humans
+        ));
         b
     } else {
         ProgressBar::hidden()
@@ -85,7 +96,8 @@ pub fn evaluate(
                     }
                     let case = spec.first_case + k;
                     let seed = case_seed(spec.phase, case);
-                    let mut world = scenario::generate(spec.scenario, &spec.sim, spec.n_humans, seed);
+                    let mut world =
+                        scenario::generate(spec.scenario, &spec.sim, spec.n_humans, seed);
                     match run_episode(&mut world, &spec.sim, policy.as_mut(), case, seed, false) {
                         Ok((rec, _)) => {
                             if let Ok(mut g) = records.lock() {
@@ -94,7 +106,14 @@ pub fn evaluate(
                             bar.inc(1);
                         }
                         Err(e) => {
-                            keep_first(&first_error, EvalError::Episode { case, seed, reason: e.to_string() });
+                            keep_first(
+                                &first_error,
+                                EvalError::Episode {
+                                    case,
+                                    seed,
+                                    reason: e.to_string(),
+                                },
+                            );
                             return;
                         }
                     }
@@ -106,7 +125,9 @@ pub fn evaluate(
     if let Some(e) = first_error.into_inner().ok().flatten() {
         return Err(e);
     }
-    let mut records = records.into_inner().map_err(|_| EvalError::Config("a worker panicked".into()))?;
+    let mut records = records
+        .into_inner()
+        .map_err(|_| EvalError::Config("a worker panicked".into()))?;
     records.sort_by_key(|r| r.case);
     Ok(EvalReport::new(spec, policy_name, records))
 }

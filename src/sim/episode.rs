@@ -78,19 +78,29 @@ pub fn run_episode(
     loop {
         humans.clear();
         humans.extend(world.humans.iter().map(|h| h.state.observable()));
-        let obs = Observation { robot: &world.robot, humans: &humans, time: world.time, time_step: cfg.time_step };
-        let action = policy.act(&obs).map_err(|e| SimError::Policy(e.to_string()))?;
+        let obs = Observation {
+            robot: &world.robot,
+            humans: &humans,
+            time: world.time,
+            time_step: cfg.time_step,
+        };
+        let action = policy
+            .act(&obs)
+            .map_err(|e| SimError::Policy(e.to_string()))?;
         let t_before = world.time;
         let r = sim.step(world, cfg, action)?;
         ret += RETURN_GAMMA.powf(t_before * world.robot.v_pref) * r.reward;
         steps += 1;
         min_sep = min_sep.min(r.min_distance);
-        if r.min_distance < cfg.reward.discomfort_dist && !matches!(r.event, StepEvent::Collision { .. }) {
+        if r.min_distance < cfg.reward.discomfort_dist
+            && !matches!(r.event, StepEvent::Collision { .. })
+        {
             discomfort_steps += 1;
         }
         if let Some(t) = traj.as_mut() {
             t.robot.push(world.robot.position);
-            t.humans.push(world.humans.iter().map(|h| h.state.position).collect());
+            t.humans
+                .push(world.humans.iter().map(|h| h.state.position).collect());
         }
         if let Some(outcome) = r.event.outcome() {
             let rec = EpisodeRecord {

@@ -39,13 +39,19 @@ impl Metrics {
                 records.iter().filter(|r| r.outcome == o).count() as f64 / n as f64
             }
         };
-        let succ: Vec<&EpisodeRecord> = records.iter().filter(|r| r.outcome == Outcome::Success).collect();
+        let succ: Vec<&EpisodeRecord> = records
+            .iter()
+            .filter(|r| r.outcome == Outcome::Success)
+            .collect();
         let mean = |f: &dyn Fn(&EpisodeRecord) -> f64| {
             (!succ.is_empty()).then(|| succ.iter().map(|r| f(r)).sum::<f64>() / succ.len() as f64)
         };
         let steps: usize = records.iter().map(|r| r.steps).sum();
         let disc: usize = records.iter().map(|r| r.discomfort_steps).sum();
-        let min_sep = records.iter().map(|r| r.min_separation).fold(f64::INFINITY, f64::min);
+        let min_sep = records
+            .iter()
+            .map(|r| r.min_separation)
+            .fold(f64::INFINITY, f64::min);
         Metrics {
             episode_count: n,
             success_rate: frac(Outcome::Success),
@@ -53,9 +59,17 @@ impl Metrics {
             timeout_rate: frac(Outcome::Timeout),
             mean_time: mean(&|r| r.time),
             mean_path_length: mean(&|r| r.path_length),
-            discomfort_frequency: if steps == 0 { 0.0 } else { disc as f64 / steps as f64 },
+            discomfort_frequency: if steps == 0 {
+                0.0
+            } else {
+                disc as f64 / steps as f64
+            },
             min_separation: min_sep.is_finite().then_some(min_sep),
-            mean_return: if n == 0 { 0.0 } else { records.iter().map(|r| r.discounted_return).sum::<f64>() / n as f64 },
+            mean_return: if n == 0 {
+                0.0
+            } else {
+                records.iter().map(|r| r.discounted_return).sum::<f64>() / n as f64
+            },
         }
     }
 }
@@ -64,7 +78,15 @@ impl Metrics {
 mod tests {
     use super::*;
 
-    fn rec(case: usize, outcome: Outcome, time: f64, len: f64, sep: f64, disc: usize, steps: usize) -> EpisodeRecord {
+    fn rec(
+        case: usize,
+        outcome: Outcome,
+        time: f64,
+        len: f64,
+        sep: f64,
+        disc: usize,
+        steps: usize,
+    ) -> EpisodeRecord {
         EpisodeRecord {
             case,
             seed: 1000 + case as u64,
@@ -74,7 +96,11 @@ mod tests {
             min_separation: sep,
             discomfort_steps: disc,
             steps,
-            discounted_return: if outcome == Outcome::Success { 0.5 } else { -0.1 },
+            discounted_return: if outcome == Outcome::Success {
+                0.5
+            } else {
+                -0.1
+            },
         }
     }
 

@@ -26,7 +26,9 @@ pub use episode::{run_episode, EpisodeRecord, Trajectory, RETURN_GAMMA};
 pub use events::{Outcome, StepEvent};
 pub use metrics::Metrics;
 pub use orca::{OrcaParams, OrcaSolver};
-pub use preset::{HumanMix, Preset, RewardConfig, RewardKind, ScenarioKind, SimConfig, SpeedDistribution};
+pub use preset::{
+    HumanMix, Preset, RewardConfig, RewardKind, ScenarioKind, SimConfig, SpeedDistribution,
+};
 pub use reward::step_reward;
 pub use robot_policy::{Observation, OrcaRobot, PolicyError, RobotPolicy};
 pub use scenario::{case_seed, Phase};

@@ -36,7 +36,9 @@ impl FromStr for Preset {
         match s {
             "paper" => Ok(Preset::Paper),
             "crowdnav" => Ok(Preset::CrowdNav),
-            other => Err(format!("unknown preset `{other}` (expected `paper` or `crowdnav`)")),
+            other => Err(format!(
+                "unknown preset `{other}` (expected `paper` or `crowdnav`)"
+            )),
         }
     }
 }
@@ -66,7 +68,9 @@ impl FromStr for ScenarioKind {
         match s {
             "circle" | "circle_crossing" => Ok(ScenarioKind::Circle),
             "square" | "square_crossing" => Ok(ScenarioKind::Square),
-            other => Err(format!("unknown scenario `{other}` (expected `circle` or `square`)")),
+            other => Err(format!(
+                "unknown scenario `{other}` (expected `circle` or `square`)"
+            )),
         }
     }
 }
@@ -227,7 +231,12 @@ impl SimConfig {
         ];
         for (name, value) in positive {
             if !(value.is_finite() && value > 0.0) {
-                return Err(OutOfRange { name, value, min: 0.0, max: f64::INFINITY });
+                return Err(OutOfRange {
+                    name,
+                    value,
+                    min: 0.0,
+                    max: f64::INFINITY,
+                });
             }
         }
         if !(self.timeout_margin >= 0.0 && self.timeout_margin < self.time_limit) {
@@ -240,10 +249,22 @@ impl SimConfig {
         }
         match self.human_v_pref {
             SpeedDistribution::Fixed(v) if !(v.is_finite() && v > 0.0) => {
-                return Err(OutOfRange { name: "human_v_pref", value: v, min: 0.0, max: f64::INFINITY })
+                return Err(OutOfRange {
+                    name: "human_v_pref",
+                    value: v,
+                    min: 0.0,
+                    max: f64::INFINITY,
+                })
             }
-            SpeedDistribution::Uniform { min, max } if !(min > 0.0 && max >= min && max.is_finite()) => {
-                return Err(OutOfRange { name: "human_v_pref.max", value: max, min, max: f64::INFINITY })
+            SpeedDistribution::Uniform { min, max }
+                if !(min > 0.0 && max >= min && max.is_finite()) =>
+            {
+                return Err(OutOfRange {
+                    name: "human_v_pref.max",
+                    value: max,
+                    min,
+                    max: f64::INFINITY,
+                })
             }
             _ => {}
         }
@@ -253,12 +274,25 @@ impl SimConfig {
             ("orca.time_horizon", o.time_horizon),
         ] {
             if !(value.is_finite() && value > 0.0) {
-                return Err(OutOfRange { name, value, min: 0.0, max: f64::INFINITY });
+                return Err(OutOfRange {
+                    name,
+                    value,
+                    min: 0.0,
+                    max: f64::INFINITY,
+                });
             }
         }
-        for (name, value) in [("orca.safety_space", o.safety_space), ("orca.radius_padding", o.radius_padding)] {
+        for (name, value) in [
+            ("orca.safety_space", o.safety_space),
+            ("orca.radius_padding", o.radius_padding),
+        ] {
             if !(value.is_finite() && value >= 0.0) {
-                return Err(OutOfRange { name, value, min: 0.0, max: f64::INFINITY });
+                return Err(OutOfRange {
+                    name,
+                    value,
+                    min: 0.0,
+                    max: f64::INFINITY,
+                });
             }
         }
         self.social_force.validate()
@@ -279,15 +313,29 @@ mod tests {
     fn presets_validate_and_bad_values_are_named() {
         assert!(SimConfig::preset(Preset::Paper).validate().is_ok());
         assert!(SimConfig::preset(Preset::CrowdNav).validate().is_ok());
-        let c = SimConfig { time_step: 0.0, ..Default::default() };
+        let c = SimConfig {
+            time_step: 0.0,
+            ..Default::default()
+        };
         assert!(c.validate().unwrap_err().to_string().contains("time_step"));
         let mut c = SimConfig::default();
         c.orca.time_horizon = f64::NAN;
-        assert!(c.validate().unwrap_err().to_string().contains("orca.time_horizon"));
+        assert!(c
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("orca.time_horizon"));
         let mut c = SimConfig::default();
         c.social_force.relaxation_time = -1.0;
-        assert!(c.validate().unwrap_err().to_string().contains("relaxation_time"));
-        let c = SimConfig { human_v_pref: SpeedDistribution::Uniform { min: 2.0, max: 1.0 }, ..Default::default() };
+        assert!(c
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("relaxation_time"));
+        let c = SimConfig {
+            human_v_pref: SpeedDistribution::Uniform { min: 2.0, max: 1.0 },
+            ..Default::default()
+        };
         assert!(c.validate().is_err());
     }
 

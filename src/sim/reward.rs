@@ -11,7 +11,12 @@ use super::preset::{RewardConfig, RewardKind};
 /// `paper` (eq. 5, in its printed order): `d ≤ 0` → `collision_penalty`;
 /// `d < discomfort_dist` → `−0.1 + d/2`; goal → `success_reward`; else 0.
 /// `crowdnav`: collision, then goal, then `(d − discomfort_dist)·factor·Δt`.
-pub fn step_reward(cfg: &RewardConfig, min_distance: f64, reached_goal: bool, time_step: f64) -> f64 {
+pub fn step_reward(
+    cfg: &RewardConfig,
+    min_distance: f64,
+    reached_goal: bool,
+    time_step: f64,
+) -> f64 {
     match cfg.kind {
         RewardKind::Paper => {
             if min_distance <= 0.0 {
@@ -62,7 +67,9 @@ mod tests {
         assert!((step_reward(&c, tiny, false, 0.25) - (-0.1 + tiny / 2.0)).abs() < 1e-15);
         assert!((step_reward(&c, 0.1, false, 0.25) - (-0.05)).abs() < 1e-12);
         let just_below = 0.2 - 1e-9;
-        assert!((step_reward(&c, just_below, false, 0.25) - (-0.1 + just_below / 2.0)).abs() < 1e-12);
+        assert!(
+            (step_reward(&c, just_below, false, 0.25) - (-0.1 + just_below / 2.0)).abs() < 1e-12
+        );
         assert!(step_reward(&c, just_below, false, 0.25) < 0.0);
         // Printed order of eq. 5: discomfort comes before the goal branch.
         assert!(step_reward(&c, 0.1, true, 0.25) < 0.0);

@@ -60,7 +60,10 @@ pub struct OrcaRobot {
 impl OrcaRobot {
     /// An ORCA robot with these parameters (use `safety_space` 0.15 for the demonstrator).
     pub fn new(params: OrcaParams) -> Self {
-        OrcaRobot { params, solver: OrcaSolver::new() }
+        OrcaRobot {
+            params,
+            solver: OrcaSolver::new(),
+        }
     }
 }
 
@@ -71,14 +74,20 @@ impl RobotPolicy for OrcaRobot {
 
     fn act(&mut self, obs: &Observation<'_>) -> Result<Vec2, PolicyError> {
         if !obs.robot.is_finite() {
-            return Err(PolicyError::NonFiniteInput { what: "robot state" });
+            return Err(PolicyError::NonFiniteInput {
+                what: "robot state",
+            });
         }
         let pref = preferred_velocity(obs.robot);
-        let v = self.solver.compute_velocity(obs.robot, obs.humans, pref, &self.params, obs.time_step);
+        let v =
+            self.solver
+                .compute_velocity(obs.robot, obs.humans, pref, &self.params, obs.time_step);
         if v.x.is_finite() && v.y.is_finite() {
             Ok(v)
         } else {
-            Err(PolicyError::Backend("ORCA produced a non-finite velocity".into()))
+            Err(PolicyError::Backend(
+                "ORCA produced a non-finite velocity".into(),
+            ))
         }
     }
 }

@@ -48,7 +48,12 @@ pub struct StepResult {
 impl World {
     /// A world at time zero.
     pub fn new(robot: AgentState, humans: Vec<Human>) -> Self {
-        World { robot, humans, time: 0.0, path_length: 0.0 }
+        World {
+            robot,
+            humans,
+            time: 0.0,
+            path_length: 0.0,
+        }
     }
 
     /// The humans as the robot observes them.
@@ -83,9 +88,17 @@ impl Simulator {
     /// assert!((world.time - 0.25).abs() < 1e-12);
     /// assert!(matches!(r.event, StepEvent::Running { .. } | StepEvent::Collision { .. }));
     /// ```
-    pub fn step(&mut self, world: &mut World, cfg: &SimConfig, action: Vec2) -> Result<StepResult, SimError> {
+    pub fn step(
+        &mut self,
+        world: &mut World,
+        cfg: &SimConfig,
+        action: Vec2,
+    ) -> Result<StepResult, SimError> {
         if !(action.x.is_finite() && action.y.is_finite()) {
-            return Err(SimError::NonFiniteAction { vx: action.x, vy: action.y });
+            return Err(SimError::NonFiniteAction {
+                vx: action.x,
+                vy: action.y,
+            });
         }
         let dt = cfg.time_step;
 
@@ -97,10 +110,17 @@ impl Simulator {
         let robot_end = robot_start + action * dt;
         let mut min_distance = f64::INFINITY;
         let mut closest = None;
-        for (i, (h, v)) in world.humans.iter_mut().zip(&self.next_velocities).enumerate() {
+        for (i, (h, v)) in world
+            .humans
+            .iter_mut()
+            .zip(&self.next_velocities)
+            .enumerate()
+        {
             let start = h.state.position;
             let end = start + v * dt;
-            let d = swept_min_distance(&robot_start, &robot_end, &start, &end) - h.state.radius - world.robot.radius;
+            let d = swept_min_distance(&robot_start, &robot_end, &start, &end)
+                - h.state.radius
+                - world.robot.radius;
             if d < min_distance {
                 min_distance = d;
                 closest = Some(AgentId(i));
@@ -130,7 +150,9 @@ impl Simulator {
             StepEvent::Timeout
         } else if collision {
             // INVARIANT: a collision needs a finite distance, so at least one human.
-            StepEvent::Collision { human: closest.unwrap_or(AgentId(0)) }
+            StepEvent::Collision {
+                human: closest.unwrap_or(AgentId(0)),
+            }
         } else if reached_goal {
             StepEvent::ReachedGoal
         } else if timed_out {
@@ -138,7 +160,12 @@ impl Simulator {
         } else {
             StepEvent::Running { discomfort }
         };
-        Ok(StepResult { reward, event, min_distance, quarantined })
+        Ok(StepResult {
+            reward,
+            event,
+            min_distance,
+            quarantined,
+        })
     }
 
     /// Fills `next_velocities`; returns how many humans were quarantined.
@@ -148,7 +175,12 @@ impl Simulator {
         for (i, h) in world.humans.iter().enumerate() {
             self.others.clear();
             self.others.extend(
-                world.humans.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, o)| o.state.observable()),
+                world
+                    .humans
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| *j != i)
+                    .map(|(_, o)| o.state.observable()),
             );
             if cfg.robot_visible {
                 self.others.push(world.robot.observable());
@@ -156,16 +188,28 @@ impl Simulator {
             let v = match h.policy {
                 HumanPolicyKind::Orca => {
                     let pref = preferred_velocity(&h.state);
-                    self.orca.compute_velocity(&h.state, &self.others, pref, &cfg.orca, cfg.time_step)
+                    self.orca.compute_velocity(
+                        &h.state,
+                        &self.others,
+                        pref,
+                        &cfg.orca,
+                        cfg.time_step,
+                    )
                 }
-                HumanPolicyKind::SocialForce => {
-                    social_force::compute_velocity(&h.state, &self.others, &cfg.social_force, cfg.time_step)
-                }
+                HumanPolicyKind::SocialForce => social_force::compute_velocity(
+                    &h.state,
+                    &self.others,
+                    &cfg.social_force,
+                    cfg.time_step,
+                ),
             };
             if v.x.is_finite() && v.y.is_finite() {
                 self.next_velocities.push(v);
             } else {
-                log::warn!("human {i} ({:?}) produced a non-finite velocity; stopping it", h.policy);
+                log::warn!(
+                    "human {i} ({:?}) produced a non-finite velocity; stopping it",
+                    h.policy
+                );
                 quarantined += 1;
                 self.next_velocities.push(Vec2::zeros());
             }
@@ -181,7 +225,14 @@ mod tests {
     use crate::sim::{Preset, SimConfig};
 
     fn agent(p: Vec2, goal: Vec2, v_pref: f64) -> AgentState {
-        AgentState { position: p, velocity: Vec2::zeros(), radius: 0.3, goal, v_pref, heading: 0.0 }
+        AgentState {
+            position: p,
+            velocity: Vec2::zeros(),
+            radius: 0.3,
+            goal,
+            v_pref,
+            heading: 0.0,
+        }
     }
 
     /// A Social Force human with a far goal straight through the robot moves at up to 1.3·v_pref.
@@ -189,7 +240,13 @@ mod tests {
         let robot = agent(vec2(0.0, 0.0), vec2(0.0, 10.0), 1.0);
         let mut h = agent(human_start, human_goal, v_pref);
         h.velocity = (human_goal - human_start).normalize() * v_pref;
-        World::new(robot, vec![Human { state: h, policy: HumanPolicyKind::SocialForce }])
+        World::new(
+            robot,
+            vec![Human {
+                state: h,
+                policy: HumanPolicyKind::SocialForce,
+            }],
+        )
     }
 
     #[test]
@@ -198,10 +255,19 @@ mod tests {
         // A 3 m/s human crossing 0.5 m beside a stopped robot (sum of radii 0.6 m) starts 0.61 m
         // and ends 0.64 m from it: the end positions are clear, but it passed within 0.5 m.
         let mut world = crossing_world(vec2(-0.35, 0.5), vec2(20.0, 0.5), 3.0);
-        let r = Simulator::new().step(&mut world, &cfg, Vec2::zeros()).unwrap();
+        let r = Simulator::new()
+            .step(&mut world, &cfg, Vec2::zeros())
+            .unwrap();
         let end_gap = (world.humans[0].state.position - world.robot.position).norm() - 0.6;
-        assert!(end_gap > 0.0, "the end positions overlap ({end_gap}); the case no longer tests the sweep");
-        assert!(matches!(r.event, StepEvent::Collision { human: AgentId(0) }), "{:?}", r.event);
+        assert!(
+            end_gap > 0.0,
+            "the end positions overlap ({end_gap}); the case no longer tests the sweep"
+        );
+        assert!(
+            matches!(r.event, StepEvent::Collision { human: AgentId(0) }),
+            "{:?}",
+            r.event
+        );
         assert_eq!(r.reward, -0.1);
         assert!(r.min_distance <= 0.0);
     }
@@ -216,7 +282,10 @@ mod tests {
         assert_eq!(r.reward, 1.0);
         assert_eq!(r.min_distance, f64::INFINITY);
         // Discomfort: a static human 0.7 m away (surface gap 0.1 m).
-        let human = Human { state: agent(vec2(0.7, 0.0), vec2(0.7, 0.0), 1.0), policy: HumanPolicyKind::SocialForce };
+        let human = Human {
+            state: agent(vec2(0.7, 0.0), vec2(0.7, 0.0), 1.0),
+            policy: HumanPolicyKind::SocialForce,
+        };
         let mut w = World::new(agent(vec2(0.0, 0.0), vec2(0.0, 10.0), 1.0), vec![human]);
         let r = Simulator::new().step(&mut w, &cfg, Vec2::zeros()).unwrap();
         assert_eq!(r.event, StepEvent::Running { discomfort: true });
@@ -245,7 +314,9 @@ mod tests {
         let cfg = SimConfig::default();
         let mut w = World::new(agent(vec2(0.0, 0.0), vec2(0.0, 10.0), 1.0), vec![]);
         let before = w.clone();
-        assert!(Simulator::new().step(&mut w, &cfg, vec2(f64::NAN, 0.0)).is_err());
+        assert!(Simulator::new()
+            .step(&mut w, &cfg, vec2(f64::NAN, 0.0))
+            .is_err());
         assert_eq!(w, before);
     }
 
@@ -253,7 +324,8 @@ mod tests {
     fn same_seed_gives_a_byte_identical_episode_trace() {
         let cfg = SimConfig::default();
         let trace = || {
-            let mut w = crate::sim::scenario::generate(crate::sim::ScenarioKind::Circle, &cfg, 10, 1000);
+            let mut w =
+                crate::sim::scenario::generate(crate::sim::ScenarioKind::Circle, &cfg, 10, 1000);
             let mut sim = Simulator::new();
             let mut out = Vec::new();
             for _ in 0..60 {

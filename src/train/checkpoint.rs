@@ -37,7 +37,10 @@ pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
 }
 
 fn io(path: &Path, e: impl std::fmt::Display) -> TrainError {
-    TrainError::Checkpoint { path: path.display().to_string(), reason: e.to_string() }
+    TrainError::Checkpoint {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    }
 }
 
 /// Writes a checkpoint atomically.
@@ -55,8 +58,12 @@ pub fn save(
         std::fs::remove_dir_all(&tmp).map_err(|e| io(&tmp, e))?;
     }
     std::fs::create_dir_all(&tmp).map_err(|e| io(&tmp, e))?;
-    model.save(tmp.join("model.safetensors"), meta).map_err(|e| io(&tmp, e))?;
-    target.save(tmp.join("target.safetensors"), meta).map_err(|e| io(&tmp, e))?;
+    model
+        .save(tmp.join("model.safetensors"), meta)
+        .map_err(|e| io(&tmp, e))?;
+    target
+        .save(tmp.join("target.safetensors"), meta)
+        .map_err(|e| io(&tmp, e))?;
     write_tensors(&tmp.join("optimizer.safetensors"), optimizer.state())?;
     write_tensors(&tmp.join("replay.safetensors"), memory.to_named_tensors())?;
     let state = serde_json::to_string_pretty(progress).map_err(|e| io(&tmp, e))?;
@@ -110,7 +117,13 @@ pub fn load(run_dir: &Path) -> Result<Option<Restored>, TrainError> {
     let state_path = dir.join("state.json");
     let text = std::fs::read_to_string(&state_path).map_err(|e| io(&state_path, e))?;
     let progress: Progress = serde_json::from_str(&text).map_err(|e| io(&state_path, e))?;
-    Ok(Some(Restored { model, target, optimizer_state, memory, progress }))
+    Ok(Some(Restored {
+        model,
+        target,
+        optimizer_state,
+        memory,
+        progress,
+    }))
 }
 
 fn write_tensors(path: &Path, tensors: Vec<(String, Tensor)>) -> Result<(), TrainError> {

@@ -32,7 +32,12 @@ pub struct ImitationConfig {
 
 impl Default for ImitationConfig {
     fn default() -> Self {
-        ImitationConfig { episodes: 3000, epochs: 50, learning_rate: 0.01, safety_space: 0.15 }
+        ImitationConfig {
+            episodes: 3000,
+            epochs: 50,
+            learning_rate: 0.01,
+            safety_space: 0.15,
+        }
     }
 }
 
@@ -176,17 +181,23 @@ pub enum ConfigError {
 impl TrainConfig {
     /// Reads and validates a YAML file; keys left out take their defaults.
     pub fn from_yaml_file(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ConfigError::Io { path: path.display().to_string(), source })?;
-        let cfg: TrainConfig = serde_yaml_ng::from_str(&text)
-            .map_err(|e| ConfigError::Parse { path: path.display().to_string(), reason: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let cfg: TrainConfig = serde_yaml_ng::from_str(&text).map_err(|e| ConfigError::Parse {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
         cfg.validate()?;
         Ok(cfg)
     }
 
     /// The network configuration (explicit, or the architecture's default).
     pub fn net_config(&self) -> NetConfig {
-        self.net.clone().unwrap_or_else(|| NetConfig::default_for(self.model))
+        self.net
+            .clone()
+            .unwrap_or_else(|| NetConfig::default_for(self.model))
     }
 
     /// The simulator configuration of the preset.
@@ -208,24 +219,81 @@ impl TrainConfig {
                 Err(ConfigError::OutOfRange { name, value, rule })
             }
         };
-        check("gamma", self.gamma, self.gamma > 0.0 && self.gamma <= 1.0, "(0, 1]")?;
-        check("batch_size", self.batch_size as f64, self.batch_size > 0, "> 0")?;
-        check("memory_capacity", self.memory_capacity as f64, self.memory_capacity >= self.batch_size, ">= batch_size")?;
-        check("momentum", self.momentum, (0.0..1.0).contains(&self.momentum), "[0, 1)")?;
-        check("checkpoint_interval", self.checkpoint_interval as f64, self.checkpoint_interval > 0, "> 0")?;
+        check(
+            "gamma",
+            self.gamma,
+            self.gamma > 0.0 && self.gamma <= 1.0,
+            "(0, 1]",
+        )?;
+        check(
+            "batch_size",
+            self.batch_size as f64,
+            self.batch_size > 0,
+            "> 0",
+        )?;
+        check(
+            "memory_capacity",
+            self.memory_capacity as f64,
+            self.memory_capacity >= self.batch_size,
+            ">= batch_size",
+        )?;
+        check(
+            "momentum",
+            self.momentum,
+            (0.0..1.0).contains(&self.momentum),
+            "[0, 1)",
+        )?;
+        check(
+            "checkpoint_interval",
+            self.checkpoint_interval as f64,
+            self.checkpoint_interval > 0,
+            "> 0",
+        )?;
         let il = &self.imitation;
-        check("imitation.learning_rate", il.learning_rate, il.learning_rate > 0.0, "> 0")?;
-        check("imitation.safety_space", il.safety_space, il.safety_space >= 0.0, ">= 0")?;
+        check(
+            "imitation.learning_rate",
+            il.learning_rate,
+            il.learning_rate > 0.0,
+            "> 0",
+        )?;
+        check(
+            "imitation.safety_space",
+            il.safety_space,
+            il.safety_space >= 0.0,
+            ">= 0",
+        )?;
         let rl = &self.rl;
-        check("rl.learning_rate", rl.learning_rate, rl.learning_rate > 0.0, "> 0")?;
-        for (name, v) in [("rl.epsilon_start", rl.epsilon_start), ("rl.epsilon_end", rl.epsilon_end)] {
+        check(
+            "rl.learning_rate",
+            rl.learning_rate,
+            rl.learning_rate > 0.0,
+            "> 0",
+        )?;
+        for (name, v) in [
+            ("rl.epsilon_start", rl.epsilon_start),
+            ("rl.epsilon_end", rl.epsilon_end),
+        ] {
             check(name, v, (0.0..=1.0).contains(&v), "[0, 1]")?;
         }
-        check("rl.target_update_interval", rl.target_update_interval as f64, rl.target_update_interval > 0, "> 0")?;
-        check("rl.validation_interval", rl.validation_interval as f64, rl.validation_interval > 0, "> 0")?;
+        check(
+            "rl.target_update_interval",
+            rl.target_update_interval as f64,
+            rl.target_update_interval > 0,
+            "> 0",
+        )?;
+        check(
+            "rl.validation_interval",
+            rl.validation_interval as f64,
+            rl.validation_interval > 0,
+            "> 0",
+        )?;
         check("humans", self.humans as f64, self.humans <= 200, "<= 200")?;
         if self.net.as_ref().is_some_and(|n| n.kind() != self.model) {
-            return Err(ConfigError::OutOfRange { name: "net", value: 0.0, rule: "net.architecture must equal model" });
+            return Err(ConfigError::OutOfRange {
+                name: "net",
+                value: 0.0,
+                rule: "net.architecture must equal model",
+            });
         }
         Ok(())
     }
@@ -243,7 +311,14 @@ mod tests {
         assert_eq!(c.imitation.learning_rate, 0.01);
         assert_eq!(c.rl.episodes, 10_000);
         assert_eq!(c.rl.learning_rate, 0.001);
-        assert_eq!((c.rl.epsilon_start, c.rl.epsilon_end, c.rl.epsilon_decay_episodes), (0.5, 0.1, 5000));
+        assert_eq!(
+            (
+                c.rl.epsilon_start,
+                c.rl.epsilon_end,
+                c.rl.epsilon_decay_episodes
+            ),
+            (0.5, 0.1, 5000)
+        );
         assert_eq!(c.gamma, 0.9);
         assert_eq!(c.memory_capacity, 100_000);
         assert_eq!(c.rl.target_update_interval, 50);
@@ -263,7 +338,13 @@ mod tests {
         let e = TrainConfig::from_yaml_file(&p).unwrap_err().to_string();
         assert!(e.contains("humanz"), "{e}");
         std::fs::write(&p, "gamma: 1.5\n").unwrap();
-        assert!(matches!(TrainConfig::from_yaml_file(&p), Err(ConfigError::OutOfRange { name: "gamma", .. })));
-        assert!(matches!(TrainConfig::from_yaml_file(&dir.path().join("missing.yaml")), Err(ConfigError::Io { .. })));
+        assert!(matches!(
+            TrainConfig::from_yaml_file(&p),
+            Err(ConfigError::OutOfRange { name: "gamma", .. })
+        ));
+        assert!(matches!(
+            TrainConfig::from_yaml_file(&dir.path().join("missing.yaml")),
+            Err(ConfigError::Io { .. })
+        ));
     }
 }

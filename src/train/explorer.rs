@@ -23,7 +23,12 @@ pub struct SampledEpisode {
 }
 
 /// Runs `policy` in `world` to the end, keeping states and rewards.
-pub fn sample_episode(world: &mut World, cfg: &SimConfig, policy: &mut dyn RobotPolicy, gamma: f64) -> Result<SampledEpisode, String> {
+pub fn sample_episode(
+    world: &mut World,
+    cfg: &SimConfig,
+    policy: &mut dyn RobotPolicy,
+    gamma: f64,
+) -> Result<SampledEpisode, String> {
     let mut sim = Simulator::new();
     policy.reset();
     let mut states = Vec::new();
@@ -36,14 +41,25 @@ pub fn sample_episode(world: &mut World, cfg: &SimConfig, policy: &mut dyn Robot
         humans.clear();
         humans.extend(world.humans.iter().map(|h| h.state.observable()));
         states.push(JointState::new(&world.robot, &humans).map_err(|e| e.to_string())?);
-        let obs = Observation { robot: &world.robot, humans: &humans, time: world.time, time_step: cfg.time_step };
+        let obs = Observation {
+            robot: &world.robot,
+            humans: &humans,
+            time: world.time,
+            time_step: cfg.time_step,
+        };
         let action = policy.act(&obs).map_err(|e| e.to_string())?;
         let r = sim.step(world, cfg, action).map_err(|e| e.to_string())?;
         rewards.push(r.reward as f32);
         ret += w * r.reward;
         w *= discount;
         if let Some(outcome) = r.event.outcome() {
-            return Ok(SampledEpisode { states, rewards, outcome, time: world.time, discounted_return: ret });
+            return Ok(SampledEpisode {
+                states,
+                rewards,
+                outcome,
+                time: world.time,
+                discounted_return: ret,
+            });
         }
     }
 }

@@ -23,12 +23,21 @@ pub struct DemoStats {
 
 /// Runs `cfg.imitation.episodes` ORCA episodes on the training seeds (2000 + i) with
 /// `threads` workers and stores every success and collision episode's (state, return) pairs.
-pub fn collect_demonstrations(cfg: &TrainConfig, memory: &mut ReplayMemory, threads: usize, progress: &indicatif::ProgressBar) -> Result<DemoStats, String> {
+pub fn collect_demonstrations(
+    cfg: &TrainConfig,
+    memory: &mut ReplayMemory,
+    threads: usize,
+    progress: &indicatif::ProgressBar,
+) -> Result<DemoStats, String> {
     let sim = cfg.sim_config();
     let n = cfg.imitation.episodes;
-    let params = OrcaParams { safety_space: cfg.imitation.safety_space, ..sim.orca };
+    let params = OrcaParams {
+        safety_space: cfg.imitation.safety_space,
+        ..sim.orca
+    };
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<(usize, crate::train::explorer::SampledEpisode)>> = Mutex::new(Vec::with_capacity(n));
+    let results: Mutex<Vec<(usize, crate::train::explorer::SampledEpisode)>> =
+        Mutex::new(Vec::with_capacity(n));
     let failure: Mutex<Option<String>> = Mutex::new(None);
     std::thread::scope(|s| {
         for _ in 0..threads.max(1) {
@@ -62,11 +71,16 @@ pub fn collect_demonstrations(cfg: &TrainConfig, memory: &mut ReplayMemory, thre
     if let Some(e) = failure.into_inner().ok().flatten() {
         return Err(e);
     }
-    let mut episodes = results.into_inner().map_err(|_| "a demonstration worker panicked".to_string())?;
+    let mut episodes = results
+        .into_inner()
+        .map_err(|_| "a demonstration worker panicked".to_string())?;
     // Deterministic storage order whatever the thread count.
     episodes.sort_by_key(|(i, _)| *i);
     let discount = cfg.gamma.powf(sim.time_step * sim.robot_v_pref);
-    let mut stats = DemoStats { episodes: n, ..Default::default() };
+    let mut stats = DemoStats {
+        episodes: n,
+        ..Default::default()
+    };
     for (_, ep) in &episodes {
         if ep.outcome == Outcome::Timeout {
             continue;

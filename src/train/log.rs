@@ -39,14 +39,26 @@ pub struct CsvLog {
 impl CsvLog {
     /// Opens `path`, cutting it to `keep_bytes` (the part covered by the checkpoint; 0 = start over).
     pub fn open(path: &Path, keep_bytes: u64) -> Result<Self, TrainError> {
-        let err = |e: std::io::Error| TrainError::Log { path: path.display().to_string(), reason: e.to_string() };
-        let file = std::fs::OpenOptions::new().create(true).truncate(false).read(true).write(true).open(path).map_err(err)?;
+        let err = |e: std::io::Error| TrainError::Log {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        };
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .read(true)
+            .write(true)
+            .open(path)
+            .map_err(err)?;
         file.set_len(keep_bytes).map_err(err)?;
         let mut writer = csv_lite::Writer::new(file, keep_bytes).map_err(err)?;
         if keep_bytes == 0 {
             writer.write_line(HEADER).map_err(err)?;
         }
-        Ok(CsvLog { path: path.to_path_buf(), writer })
+        Ok(CsvLog {
+            path: path.to_path_buf(),
+            writer,
+        })
     }
 
     /// Appends a row.
@@ -69,39 +81,57 @@ impl CsvLog {
         self.writer
             .write_line(&line)
             .and_then(|()| self.writer.flush())
-            .map_err(|e| TrainError::Log { path: self.path.display().to_string(), reason: e.to_string() })
+            .map_err(|e| TrainError::Log {
+                path: self.path.display().to_string(),
+                reason: e.to_string(),
+            })
     }
 
     /// Bytes written so far (flushed).
     pub fn bytes(&mut self) -> Result<u64, TrainError> {
-        self.writer.flush().map_err(|e| TrainError::Log { path: self.path.display().to_string(), reason: e.to_string() })?;
+        self.writer.flush().map_err(|e| TrainError::Log {
+            path: self.path.display().to_string(),
+            reason: e.to_string(),
+        })?;
         Ok(self.writer.len())
     }
 }
 
 /// The header of `log.csv`.
-pub const HEADER: &str = "phase,episode,epsilon,success,collision,timeout,reward,loss,mean_time,elapsed_s";
+pub const HEADER: &str =
+    "phase,episode,epsilon,success,collision,timeout,reward,loss,mean_time,elapsed_s";
 
 /// Reads `log.csv` back.
 pub fn read_log(path: &Path) -> Result<Vec<LogRow>, TrainError> {
-    let err = |reason: String| TrainError::Log { path: path.display().to_string(), reason };
+    let err = |reason: String| TrainError::Log {
+        path: path.display().to_string(),
+        reason,
+    };
     let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
     let mut rows = Vec::new();
     for (i, line) in text.lines().enumerate().skip(1) {
         let c: Vec<&str> = line.split(',').collect();
         if c.len() != 10 {
-            return Err(err(format!("line {}: expected 10 columns, found {}", i + 1, c.len())));
+            return Err(err(format!(
+                "line {}: expected 10 columns, found {}",
+                i + 1,
+                c.len()
+            )));
         }
         let num = |s: &str| -> Result<Option<f64>, TrainError> {
             if s.is_empty() {
                 Ok(None)
             } else {
-                s.parse().map(Some).map_err(|_| err(format!("line {}: `{s}` is not a number", i + 1)))
+                s.parse()
+                    .map(Some)
+                    .map_err(|_| err(format!("line {}: `{s}` is not a number", i + 1)))
             }
         };
         rows.push(LogRow {
             phase: c[0].to_string(),
-            episode: c[1].parse().map_err(|_| err(format!("line {}: bad episode `{}`", i + 1, c[1])))?,
+            episode: c[1]
+                .parse()
+                .map_err(|_| err(format!("line {}: bad episode `{}`", i + 1, c[1])))?,
             epsilon: num(c[2])?,
             success: num(c[3])?,
             collision: num(c[4])?,
@@ -127,7 +157,10 @@ mod csv_lite {
     impl Writer {
         pub fn new(mut file: std::fs::File, at: u64) -> std::io::Result<Self> {
             file.seek(SeekFrom::Start(at))?;
-            Ok(Writer { inner: BufWriter::new(file), len: at })
+            Ok(Writer {
+                inner: BufWriter::new(file),
+                len: at,
+            })
         }
         pub fn write_line(&mut self, line: &str) -> std::io::Result<()> {
             self.inner.write_all(line.as_bytes())?;
@@ -149,4 +182,3 @@ impl Drop for CsvLog {
         let _ = self.writer.flush();
     }
 }
-

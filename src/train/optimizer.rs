@@ -33,10 +33,23 @@ impl Optimizer {
             .filter(|(_, t)| trainable.iter().any(|p| p.data_ptr() == t.data_ptr()))
             .collect();
         params.sort_by(|a, b| a.0.cmp(&b.0));
-        let zeros = |p: &Vec<(String, Tensor)>| p.iter().map(|(_, t)| t.zeros_like()).collect::<Vec<_>>();
+        let zeros =
+            |p: &Vec<(String, Tensor)>| p.iter().map(|(_, t)| t.zeros_like()).collect::<Vec<_>>();
         let m = zeros(&params);
-        let v = if kind == OptimizerKind::Adam { zeros(&params) } else { Vec::new() };
-        Optimizer { kind, lr, momentum, params, m, v, step: 0 }
+        let v = if kind == OptimizerKind::Adam {
+            zeros(&params)
+        } else {
+            Vec::new()
+        };
+        Optimizer {
+            kind,
+            lr,
+            momentum,
+            params,
+            m,
+            v,
+            step: 0,
+        }
     }
 
     /// Sets the learning rate (the state is kept).
@@ -103,13 +116,21 @@ impl Optimizer {
         let step = map.get("step").ok_or("optimizer checkpoint lacks `step`")?;
         self.step = step.int64_value(&[0]);
         for (i, (name, p)) in self.params.iter().enumerate() {
-            let m = map.get(&format!("m.{name}")).ok_or_else(|| format!("optimizer checkpoint lacks `m.{name}`"))?;
+            let m = map
+                .get(&format!("m.{name}"))
+                .ok_or_else(|| format!("optimizer checkpoint lacks `m.{name}`"))?;
             if m.size() != p.size() {
-                return Err(format!("optimizer state `m.{name}` has shape {:?}, expected {:?}", m.size(), p.size()));
+                return Err(format!(
+                    "optimizer state `m.{name}` has shape {:?}, expected {:?}",
+                    m.size(),
+                    p.size()
+                ));
             }
             tch::no_grad(|| self.m[i].copy_(m));
             if self.kind == OptimizerKind::Adam {
-                let v = map.get(&format!("v.{name}")).ok_or_else(|| format!("optimizer checkpoint lacks `v.{name}`"))?;
+                let v = map
+                    .get(&format!("v.{name}"))
+                    .ok_or_else(|| format!("optimizer checkpoint lacks `v.{name}`"))?;
                 tch::no_grad(|| self.v[i].copy_(v));
             }
         }
@@ -129,7 +150,12 @@ mod tests {
         let mut opt = Optimizer::new(&vs, kind, lr, 0.9);
         let x = Tensor::randn([64, 3], (Kind::Float, Device::Cpu));
         let y = x.sum_dim_intlist([1i64].as_slice(), true, Kind::Float);
-        let loss = |l: &nn::Linear| (l.forward(&x) - &y).square().mean(Kind::Float).double_value(&[]);
+        let loss = |l: &nn::Linear| {
+            (l.forward(&x) - &y)
+                .square()
+                .mean(Kind::Float)
+                .double_value(&[])
+        };
         let before = loss(&lin);
         for _ in 0..200 {
             opt.zero_grad();

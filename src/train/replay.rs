@@ -77,10 +77,18 @@ impl ReplayMemory {
             while done < total {
                 let room = (self.capacity - self.next).min(total - done);
                 let (dst, src, k) = (self.next as i64, done as i64, room as i64);
-                self.robot.narrow(0, dst, k).copy_(&batch.robot.narrow(0, src, k));
-                self.humans.narrow(0, dst, k).copy_(&batch.humans.narrow(0, src, k));
-                self.mask.narrow(0, dst, k).copy_(&batch.mask.narrow(0, src, k));
-                self.value.narrow(0, dst, k).copy_(&values.narrow(0, src, k));
+                self.robot
+                    .narrow(0, dst, k)
+                    .copy_(&batch.robot.narrow(0, src, k));
+                self.humans
+                    .narrow(0, dst, k)
+                    .copy_(&batch.humans.narrow(0, src, k));
+                self.mask
+                    .narrow(0, dst, k)
+                    .copy_(&batch.mask.narrow(0, src, k));
+                self.value
+                    .narrow(0, dst, k)
+                    .copy_(&values.narrow(0, src, k));
                 self.next = (self.next + room) % self.capacity;
                 self.len = (self.len + room).min(self.capacity);
                 done += room;
@@ -93,7 +101,9 @@ impl ReplayMemory {
         if self.len == 0 {
             return None;
         }
-        let idx: Vec<i64> = (0..size).map(|_| rng.random_range(0..self.len) as i64).collect();
+        let idx: Vec<i64> = (0..size)
+            .map(|_| rng.random_range(0..self.len) as i64)
+            .collect();
         let idx = Tensor::from_slice(&idx);
         Some(self.gather(&idx))
     }
@@ -111,7 +121,12 @@ impl ReplayMemory {
 
     /// The tensors and counters, for checkpoints.
     pub fn to_named_tensors(&self) -> Vec<(String, Tensor)> {
-        let meta = Tensor::from_slice(&[self.capacity as i64, self.max_humans as i64, self.len as i64, self.next as i64]);
+        let meta = Tensor::from_slice(&[
+            self.capacity as i64,
+            self.max_humans as i64,
+            self.len as i64,
+            self.next as i64,
+        ]);
         vec![
             ("robot".into(), self.robot.shallow_clone()),
             ("humans".into(), self.humans.shallow_clone()),
@@ -130,11 +145,17 @@ impl ReplayMemory {
                 .map(|(_, t)| t.shallow_clone())
                 .ok_or_else(|| format!("replay checkpoint lacks `{name}`"))
         };
-        let meta: Vec<i64> = Vec::<i64>::try_from(get("meta")?).map_err(|e: tch::TchError| e.to_string())?;
+        let meta: Vec<i64> =
+            Vec::<i64>::try_from(get("meta")?).map_err(|e: tch::TchError| e.to_string())?;
         if meta.len() != 4 || meta.iter().any(|&v| v < 0) {
             return Err(format!("replay checkpoint has a malformed `meta` {meta:?}"));
         }
-        let (capacity, max_humans, len, next) = (meta[0] as usize, meta[1] as usize, meta[2] as usize, meta[3] as usize);
+        let (capacity, max_humans, len, next) = (
+            meta[0] as usize,
+            meta[1] as usize,
+            meta[2] as usize,
+            meta[3] as usize,
+        );
         let m = ReplayMemory {
             robot: get("robot")?,
             humans: get("humans")?,
@@ -170,7 +191,10 @@ fn pad_humans(batch: StateBatch, n: usize) -> StateBatch {
     let opts = (Kind::Float, tch::Device::Cpu);
     StateBatch {
         robot: batch.robot,
-        humans: Tensor::cat(&[Tensor::zeros([b, extra, HUMAN_DIM], opts), batch.humans], 1),
+        humans: Tensor::cat(
+            &[Tensor::zeros([b, extra, HUMAN_DIM], opts), batch.humans],
+            1,
+        ),
         mask: Tensor::cat(&[Tensor::zeros([b, extra], opts), batch.mask], 1),
     }
 }
@@ -192,7 +216,11 @@ mod tests {
             heading: 0.0,
         };
         let humans: Vec<ObservableState> = (0..n)
-            .map(|i| ObservableState { position: vec2(i as f64 + 1.0, 2.0), velocity: vec2(0.1, 0.0), radius: 0.3 })
+            .map(|i| ObservableState {
+                position: vec2(i as f64 + 1.0, 2.0),
+                velocity: vec2(0.1, 0.0),
+                radius: 0.3,
+            })
             .collect();
         JointState::new(&robot, &humans).unwrap()
     }

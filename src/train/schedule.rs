@@ -14,7 +14,8 @@ pub fn epsilon(episode: usize, start: f64, end: f64, decay: usize) -> f64 {
 /// that every episode's randomness is a pure function of (seed, episode) and a resumed run
 /// needs no generator state.
 pub fn derive_seed(seed: u64, stream: u64, k: u64) -> u64 {
-    let mut z = seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ k.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    let mut z =
+        seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ k.wrapping_mul(0xD1B5_4A32_D192_ED03);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)

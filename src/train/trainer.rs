@@ -73,13 +73,20 @@ pub struct TrainSummary {
 
 /// Trains per `cfg`; see the module docs for the phases.
 pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, TrainError> {
-    cfg.validate().map_err(|e| TrainError::Config(e.to_string()))?;
+    cfg.validate()
+        .map_err(|e| TrainError::Config(e.to_string()))?;
     let sim = cfg.sim_config();
     let run_dir = cfg.run_dir();
-    std::fs::create_dir_all(&run_dir).map_err(|e| TrainError::Io { path: run_dir.display().to_string(), reason: e.to_string() })?;
+    std::fs::create_dir_all(&run_dir).map_err(|e| TrainError::Io {
+        path: run_dir.display().to_string(),
+        reason: e.to_string(),
+    })?;
     let config_path = run_dir.join("config.yaml");
     let yaml = serde_yaml_ng::to_string(cfg).map_err(|e| TrainError::Config(e.to_string()))?;
-    std::fs::write(&config_path, &yaml).map_err(|e| TrainError::Io { path: config_path.display().to_string(), reason: e.to_string() })?;
+    std::fs::write(&config_path, &yaml).map_err(|e| TrainError::Io {
+        path: config_path.display().to_string(),
+        reason: e.to_string(),
+    })?;
     log::info!("training configuration:\n{yaml}");
     let started = Instant::now();
     let net_cfg = cfg.net_config();
@@ -94,35 +101,71 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             path: checkpoint::checkpoint_dir(&run_dir).display().to_string(),
             reason: "no checkpoint to resume from".into(),
         })?;
-        log::info!("resuming at RL episode {} (imitation done: {})", r.progress.rl_episodes_done, r.progress.imitation_done);
-        (r.model, r.target, r.memory, r.progress, Some(r.optimizer_state))
+        log::info!(
+            "resuming at RL episode {} (imitation done: {})",
+            r.progress.rl_episodes_done,
+            r.progress.imitation_done
+        );
+        (
+            r.model,
+            r.target,
+            r.memory,
+            r.progress,
+            Some(r.optimizer_state),
+        )
     } else {
         let _ = std::fs::remove_dir_all(checkpoint::checkpoint_dir(&run_dir));
-        let model = ValueModel::new(&net_cfg, derive_seed(cfg.seed, 0, 0) as i64).map_err(|e| TrainError::Model(e.to_string()))?;
-        let target = model.try_clone().map_err(|e| TrainError::Model(e.to_string()))?;
-        (model, target, ReplayMemory::new(cfg.memory_capacity, cfg.humans), Progress::default(), None)
+        let model = ValueModel::new(&net_cfg, derive_seed(cfg.seed, 0, 0) as i64)
+            .map_err(|e| TrainError::Model(e.to_string()))?;
+        let target = model
+            .try_clone()
+            .map_err(|e| TrainError::Model(e.to_string()))?;
+        (
+            model,
+            target,
+            ReplayMemory::new(cfg.memory_capacity, cfg.humans),
+            Progress::default(),
+            None,
+        )
     };
     target.set_trainable(false);
     let elapsed0 = progress.elapsed_s;
     let elapsed = |t: &Instant| elapsed0 + t.elapsed().as_secs_f64();
     let mut csv = CsvLog::open(&run_dir.join("log.csv"), progress.log_bytes)?;
-    let mut optimizer = Optimizer::new(model.var_store(), cfg.optimizer, cfg.imitation.learning_rate, cfg.momentum);
+    let mut optimizer = Optimizer::new(
+        model.var_store(),
+        cfg.optimizer,
+        cfg.imitation.learning_rate,
+        cfg.momentum,
+    );
     if let Some(state) = opt_state {
-        optimizer.load_state(state).map_err(|e| TrainError::Checkpoint { path: run_dir.display().to_string(), reason: e })?;
+        optimizer
+            .load_state(state)
+            .map_err(|e| TrainError::Checkpoint {
+                path: run_dir.display().to_string(),
+                reason: e,
+            })?;
     }
 
-    let look = LookaheadConfig { gamma: cfg.gamma, ..LookaheadConfig::for_sim(&sim) };
+    let look = LookaheadConfig {
+        gamma: cfg.gamma,
+        ..LookaheadConfig::for_sim(&sim)
+    };
 
     // 2. Imitation.
     let mut summary_demos = None;
     let mut imitation_loss = None;
     if !progress.imitation_done {
         let bar = bar(opts.progress, cfg.imitation.episodes, "demos");
-        let stats = collect_demonstrations(cfg, &mut memory, 2, &bar).map_err(TrainError::Episode)?;
+        let stats =
+            collect_demonstrations(cfg, &mut memory, 2, &bar).map_err(TrainError::Episode)?;
         bar.finish_and_clear();
         log::info!(
             "demonstrations: {} episodes, {} kept ({} successes), {} transitions",
-            stats.episodes, stats.kept, stats.successes, stats.transitions
+            stats.episodes,
+            stats.kept,
+            stats.successes,
+            stats.transitions
         );
         let bar = bar_epochs(opts.progress, cfg.imitation.epochs);
         let mut first_last = (f64::NAN, f64::NAN);
@@ -132,25 +175,49 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
                 first_last.0 = loss;
             }
             first_last.1 = loss;
-            csv.write(&LogRow { phase: "il_epoch".into(), episode: epoch, loss: Some(loss), elapsed_s: elapsed(&started), ..Default::default() })?;
+            csv.write(&LogRow {
+                phase: "il_epoch".into(),
+                episode: epoch,
+                loss: Some(loss),
+                elapsed_s: elapsed(&started),
+                ..Default::default()
+            })?;
             bar.set_message(format!("loss {loss:.5}"));
-            log::info!("imitation epoch {}/{}: loss {loss:.5}", epoch + 1, cfg.imitation.epochs);
+            log::info!(
+                "imitation epoch {}/{}: loss {loss:.5}",
+                epoch + 1,
+                cfg.imitation.epochs
+            );
             bar.inc(1);
         }
         bar.finish_and_clear();
-        log::info!("imitation loss: epoch 0 {:.5} → epoch {} {:.5}", first_last.0, cfg.imitation.epochs.saturating_sub(1), first_last.1);
-        target.copy_weights_from(&model).map_err(|e| TrainError::Model(e.to_string()))?;
+        log::info!(
+            "imitation loss: epoch 0 {:.5} → epoch {} {:.5}",
+            first_last.0,
+            cfg.imitation.epochs.saturating_sub(1),
+            first_last.1
+        );
+        target
+            .copy_weights_from(&model)
+            .map_err(|e| TrainError::Model(e.to_string()))?;
         // The imitation model is validated (RL episode 0) and kept: the baseline RL must beat.
         if cfg.rl.validation_cases > 0 {
             let m = validate(cfg, &sim, &look, &model)?;
             record_validation(&mut csv, &mut progress, &m, elapsed(&started))?;
-            save_best(&model, &meta, &progress, &run_dir.join("imitation.safetensors"))?;
+            save_best(
+                &model,
+                &meta,
+                &progress,
+                &run_dir.join("imitation.safetensors"),
+            )?;
             save_best(&model, &meta, &progress, &run_dir.join("best.safetensors"))?;
         }
         progress.imitation_done = true;
         progress.log_bytes = csv.bytes()?;
         progress.elapsed_s = elapsed(&started);
-        checkpoint::save(&run_dir, &model, &target, &optimizer, &memory, &progress, &meta)?;
+        checkpoint::save(
+            &run_dir, &model, &target, &optimizer, &memory, &progress, &meta,
+        )?;
         summary_demos = Some(stats);
         imitation_loss = Some(first_last);
     }
@@ -158,7 +225,8 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
     // 3. RL.
     optimizer.set_lr(cfg.rl.learning_rate);
     let (mut sampler_vs, sampler_net) = acting_copy(&model)?;
-    let mut sampler = LookaheadPolicy::new(sampler_net, &look).map_err(|e| TrainError::Config(e.to_string()))?;
+    let mut sampler =
+        LookaheadPolicy::new(sampler_net, &look).map_err(|e| TrainError::Config(e.to_string()))?;
     let discount = cfg.gamma.powf(sim.time_step * sim.robot_v_pref);
     let end = cfg.rl.episodes.min(opts.stop_after.unwrap_or(usize::MAX));
     let bar = bar(opts.progress, cfg.rl.episodes, "RL");
@@ -167,10 +235,22 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
     let mut recent: std::collections::VecDeque<Outcome> = std::collections::VecDeque::new();
     while progress.rl_episodes_done < end {
         let k = progress.rl_episodes_done;
-        let eps = epsilon(k, cfg.rl.epsilon_start, cfg.rl.epsilon_end, cfg.rl.epsilon_decay_episodes);
-        sampler.set_epsilon(eps).map_err(|e| TrainError::Config(e.to_string()))?;
+        let eps = epsilon(
+            k,
+            cfg.rl.epsilon_start,
+            cfg.rl.epsilon_end,
+            cfg.rl.epsilon_decay_episodes,
+        );
+        sampler
+            .set_epsilon(eps)
+            .map_err(|e| TrainError::Config(e.to_string()))?;
         sampler.seed(derive_seed(cfg.seed, STREAM_EXPLORE, k as u64));
-        let mut world = scenario::generate(cfg.scenario, &sim, cfg.humans, case_seed(Phase::Train, cfg.imitation.episodes + k));
+        let mut world = scenario::generate(
+            cfg.scenario,
+            &sim,
+            cfg.humans,
+            case_seed(Phase::Train, cfg.imitation.episodes + k),
+        );
         let mut batch_rng = StdRng::seed_from_u64(derive_seed(cfg.seed, STREAM_BATCHES, k as u64));
 
         // collect ∥ update (the update uses the memory as of the previous episode).
@@ -181,7 +261,12 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
                     sample_episode(&mut world, &sim, &mut sampler, cfg.gamma)
                 });
                 let loss = update(cfg, &model, &mut optimizer, &memory, &mut batch_rng);
-                (handle.join().unwrap_or_else(|_| Err("sampler thread panicked".into())), loss)
+                (
+                    handle
+                        .join()
+                        .unwrap_or_else(|_| Err("sampler thread panicked".into())),
+                    loss,
+                )
             })
         } else {
             let ep = sample_episode(&mut world, &sim, &mut sampler, cfg.gamma);
@@ -193,12 +278,20 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             let targets = td_targets(&episode, target.net(), discount);
             memory.push(&episode.states, &targets);
         }
-        let loss = if cfg.rl.pipeline { loss } else { update(cfg, &model, &mut optimizer, &memory, &mut batch_rng) };
-        sampler_vs.copy(model.var_store()).map_err(|e| TrainError::Model(e.to_string()))?;
+        let loss = if cfg.rl.pipeline {
+            loss
+        } else {
+            update(cfg, &model, &mut optimizer, &memory, &mut batch_rng)
+        };
+        sampler_vs
+            .copy(model.var_store())
+            .map_err(|e| TrainError::Model(e.to_string()))?;
         progress.rl_episodes_done += 1;
         // sync target
         if progress.rl_episodes_done % cfg.rl.target_update_interval == 0 {
-            target.copy_weights_from(&model).map_err(|e| TrainError::Model(e.to_string()))?;
+            target
+                .copy_weights_from(&model)
+                .map_err(|e| TrainError::Model(e.to_string()))?;
         }
         // log
         recent.push_back(episode.outcome);
@@ -218,14 +311,20 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             mean_time: None,
             elapsed_s: elapsed(&started),
         })?;
-        let sr = recent.iter().filter(|o| **o == Outcome::Success).count() as f64 / recent.len() as f64;
+        let sr =
+            recent.iter().filter(|o| **o == Outcome::Success).count() as f64 / recent.len() as f64;
         bar.set_message(format!("ε {eps:.2} SR(100) {sr:.2} loss {loss:.4}"));
         if progress.rl_episodes_done % 50 == 0 {
-            log::info!("RL episode {}: ε {eps:.2}, success rate of the last 100 {sr:.2}, loss {loss:.5}", progress.rl_episodes_done);
+            log::info!(
+                "RL episode {}: ε {eps:.2}, success rate of the last 100 {sr:.2}, loss {loss:.5}",
+                progress.rl_episodes_done
+            );
         }
         bar.inc(1);
         // eval
-        if progress.rl_episodes_done % cfg.rl.validation_interval == 0 || progress.rl_episodes_done == cfg.rl.episodes {
+        if progress.rl_episodes_done % cfg.rl.validation_interval == 0
+            || progress.rl_episodes_done == cfg.rl.episodes
+        {
             let m = validate(cfg, &sim, &look, &model)?;
             if record_validation(&mut csv, &mut progress, &m, elapsed(&started))? {
                 save_best(&model, &meta, &progress, &run_dir.join("best.safetensors"))?;
@@ -233,12 +332,16 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             last_validation = Some(m);
         }
         // checkpoint
-        if progress.rl_episodes_done % cfg.checkpoint_interval == 0 || progress.rl_episodes_done == end {
+        if progress.rl_episodes_done % cfg.checkpoint_interval == 0
+            || progress.rl_episodes_done == end
+        {
             progress.log_bytes = csv.bytes()?;
             progress.elapsed_s = elapsed(&started);
             meta.rl_episodes = progress.rl_episodes_done as u64;
             meta.validation = progress.last_validation.clone();
-            checkpoint::save(&run_dir, &model, &target, &optimizer, &memory, &progress, &meta)?;
+            checkpoint::save(
+                &run_dir, &model, &target, &optimizer, &memory, &progress, &meta,
+            )?;
         }
     }
     bar.finish_and_clear();
@@ -246,7 +349,9 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
     meta.rl_episodes = progress.rl_episodes_done as u64;
     meta.validation = progress.last_validation.clone();
     let model_path = run_dir.join("model.safetensors");
-    model.save(&model_path, &meta).map_err(|e| TrainError::Model(e.to_string()))?;
+    model
+        .save(&model_path, &meta)
+        .map_err(|e| TrainError::Model(e.to_string()))?;
     let best = run_dir.join("best.safetensors");
     Ok(TrainSummary {
         run_dir,
@@ -261,11 +366,18 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
 
 /// Logs a validation of the model after `progress.rl_episodes_done` RL episodes; returns
 /// whether it is the best so far (then `progress.best_validation` points at it).
-fn record_validation(csv: &mut CsvLog, progress: &mut Progress, m: &Metrics, elapsed_s: f64) -> Result<bool, TrainError> {
+fn record_validation(
+    csv: &mut CsvLog,
+    progress: &mut Progress,
+    m: &Metrics,
+    elapsed_s: f64,
+) -> Result<bool, TrainError> {
     let episode = progress.rl_episodes_done;
     log::info!(
         "validation after {episode} RL episodes: SR {:.2} CR {:.2} TO {:.2}",
-        m.success_rate, m.collision_rate, m.timeout_rate
+        m.success_rate,
+        m.collision_rate,
+        m.timeout_rate
     );
     csv.write(&LogRow {
         phase: "val".into(),
@@ -279,7 +391,9 @@ fn record_validation(csv: &mut CsvLog, progress: &mut Progress, m: &Metrics, ela
         ..Default::default()
     })?;
     progress.last_validation = serde_json::to_value(m).ok();
-    let better = progress.best_validation.is_none_or(|(best, _)| m.success_rate > best);
+    let better = progress
+        .best_validation
+        .is_none_or(|(best, _)| m.success_rate > best);
     if better {
         progress.best_validation = Some((m.success_rate, episode));
     }
@@ -287,17 +401,34 @@ fn record_validation(csv: &mut CsvLog, progress: &mut Progress, m: &Metrics, ela
 }
 
 /// Saves `model` with metadata describing the current progress and last validation.
-fn save_best(model: &ValueModel, meta: &ModelMetadata, progress: &Progress, path: &std::path::Path) -> Result<(), TrainError> {
+fn save_best(
+    model: &ValueModel,
+    meta: &ModelMetadata,
+    progress: &Progress,
+    path: &std::path::Path,
+) -> Result<(), TrainError> {
     let mut m = meta.clone();
     m.rl_episodes = progress.rl_episodes_done as u64;
     m.validation = progress.last_validation.clone();
-    model.save(path, &m).map_err(|e| TrainError::Model(e.to_string()))
+    model
+        .save(path, &m)
+        .map_err(|e| TrainError::Model(e.to_string()))
 }
 
 /// One pass over the memory in shuffled mini-batches; returns the mean MSE.
-fn imitation_epoch(cfg: &TrainConfig, model: &ValueModel, opt: &mut Optimizer, memory: &ReplayMemory, epoch: usize) -> f64 {
+fn imitation_epoch(
+    cfg: &TrainConfig,
+    model: &ValueModel,
+    opt: &mut Optimizer,
+    memory: &ReplayMemory,
+    epoch: usize,
+) -> f64 {
     let mut order: Vec<i64> = (0..memory.len() as i64).collect();
-    order.shuffle(&mut StdRng::seed_from_u64(derive_seed(cfg.seed, STREAM_IL_SHUFFLE, epoch as u64)));
+    order.shuffle(&mut StdRng::seed_from_u64(derive_seed(
+        cfg.seed,
+        STREAM_IL_SHUFFLE,
+        epoch as u64,
+    )));
     let mut total = 0.0;
     let mut count = 0;
     for chunk in order.chunks(cfg.batch_size) {
@@ -313,11 +444,19 @@ fn imitation_epoch(cfg: &TrainConfig, model: &ValueModel, opt: &mut Optimizer, m
 }
 
 /// `batches_per_episode` random mini-batches; returns the mean MSE (NaN with an empty memory).
-fn update(cfg: &TrainConfig, model: &ValueModel, opt: &mut Optimizer, memory: &ReplayMemory, rng: &mut StdRng) -> f64 {
+fn update(
+    cfg: &TrainConfig,
+    model: &ValueModel,
+    opt: &mut Optimizer,
+    memory: &ReplayMemory,
+    rng: &mut StdRng,
+) -> f64 {
     let mut total = 0.0;
     let mut count = 0;
     for _ in 0..cfg.rl.batches_per_episode {
-        let Some((batch, targets)) = memory.sample(cfg.batch_size, rng) else { break };
+        let Some((batch, targets)) = memory.sample(cfg.batch_size, rng) else {
+            break;
+        };
         total += sgd_step(model, opt, &batch, &targets);
         count += 1;
     }
@@ -329,7 +468,12 @@ fn update(cfg: &TrainConfig, model: &ValueModel, opt: &mut Optimizer, memory: &R
 }
 
 /// One MSE gradient step; returns the loss.
-fn sgd_step(model: &ValueModel, opt: &mut Optimizer, batch: &crate::policy::nets::StateBatch, targets: &Tensor) -> f64 {
+fn sgd_step(
+    model: &ValueModel,
+    opt: &mut Optimizer,
+    batch: &crate::policy::nets::StateBatch,
+    targets: &Tensor,
+) -> f64 {
     opt.zero_grad();
     let values = model.net().forward(batch);
     let loss = (values - targets).square().mean(Kind::Float);
@@ -339,14 +483,21 @@ fn sgd_step(model: &ValueModel, opt: &mut Optimizer, batch: &crate::policy::nets
 }
 
 /// Greedy episodes on the validation cases (seeds 0..n).
-fn validate(cfg: &TrainConfig, sim: &SimConfig, look: &LookaheadConfig, model: &ValueModel) -> Result<Metrics, TrainError> {
+fn validate(
+    cfg: &TrainConfig,
+    sim: &SimConfig,
+    look: &LookaheadConfig,
+    model: &ValueModel,
+) -> Result<Metrics, TrainError> {
     let (_vs, net) = acting_copy(model)?;
-    let mut policy = LookaheadPolicy::new(net, look).map_err(|e| TrainError::Config(e.to_string()))?;
+    let mut policy =
+        LookaheadPolicy::new(net, look).map_err(|e| TrainError::Config(e.to_string()))?;
     let mut records = Vec::with_capacity(cfg.rl.validation_cases);
     for i in 0..cfg.rl.validation_cases {
         let seed = case_seed(Phase::Val, i);
         let mut world = scenario::generate(cfg.scenario, sim, cfg.humans, seed);
-        let (rec, _) = run_episode(&mut world, sim, &mut policy, i, seed, false).map_err(|e| TrainError::Episode(e.to_string()))?;
+        let (rec, _) = run_episode(&mut world, sim, &mut policy, i, seed, false)
+            .map_err(|e| TrainError::Episode(e.to_string()))?;
         records.push(rec);
     }
     Ok(Metrics::from_records(&records))
@@ -354,10 +505,13 @@ fn validate(cfg: &TrainConfig, sim: &SimConfig, look: &LookaheadConfig, model: &
 
 /// A copy of `model`'s network for acting on another thread, in its own VarStore (returned so
 /// that the learner's weights can be copied in after each update).
-fn acting_copy(model: &ValueModel) -> Result<(tch::nn::VarStore, Box<dyn crate::policy::nets::ValueNet>), TrainError> {
+fn acting_copy(
+    model: &ValueModel,
+) -> Result<(tch::nn::VarStore, Box<dyn crate::policy::nets::ValueNet>), TrainError> {
     let mut vs = tch::nn::VarStore::new(tch::Device::Cpu);
     let net = crate::policy::nets::build(&vs.root(), model.config());
-    vs.copy(model.var_store()).map_err(|e| TrainError::Model(e.to_string()))?;
+    vs.copy(model.var_store())
+        .map_err(|e| TrainError::Model(e.to_string()))?;
     vs.freeze();
     Ok((vs, net))
 }
@@ -368,9 +522,11 @@ fn bar(show: bool, len: usize, what: &str) -> ProgressBar {
     }
     let b = ProgressBar::new(len as u64);
     b.set_style(
-        ProgressStyle::with_template("{prefix:>6} [{bar:30}] {pos}/{len} {per_sec} eta {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{prefix:>6} [{bar:30}] {pos}/{len} {per_sec} eta {eta} {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     b.set_prefix(what.to_string());
     b

@@ -193,8 +193,14 @@ fn docs_parameter_tables_equal_the_generated_one() {
         let docs = std::fs::read_to_string(root().join(file)).expect(file);
         let begin = "<!-- camrl_nav params begin -->\n";
         let end = "<!-- camrl_nav params end -->";
-        let start = docs.find(begin).unwrap_or_else(|| panic!("{file}: no begin marker")) + begin.len();
-        let stop = docs[start..].find(end).unwrap_or_else(|| panic!("{file}: no end marker")) + start;
+        let start = docs
+            .find(begin)
+            .unwrap_or_else(|| panic!("{file}: no begin marker"))
+            + begin.len();
+        let stop = docs[start..]
+            .find(end)
+            .unwrap_or_else(|| panic!("{file}: no end marker"))
+            + start;
         assert_eq!(
             &docs[start..stop],
             markdown_table(NAV_PARAMS),

@@ -12,7 +12,8 @@ use anyhow::Result;
 use camrl::policy::nets::{NetConfig, NetKind};
 use camrl::policy::{JointState, LookaheadConfig, LookaheadPolicy, ValueModel};
 use camrl::sim::{
-    case_seed, scenario, Observation, OrcaRobot, Phase, RobotPolicy, ScenarioKind, SimConfig, Simulator,
+    case_seed, scenario, Observation, OrcaRobot, Phase, RobotPolicy, ScenarioKind, SimConfig,
+    Simulator,
 };
 use camrl::train::{train, Optimizer, OptimizerKind, RunOptions, TrainConfig};
 use clap::Args;
@@ -32,7 +33,11 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',', default_value = "1,5,10,20,50")]
     decision_humans: Vec<usize>,
     /// Networks to measure.
-    #[arg(long, value_delimiter = ',', default_value = "cam_rl,sarl,lstm_rl,cadrl")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "cam_rl,sarl,lstm_rl,cadrl"
+    )]
     nets: Vec<String>,
     /// Skip the training-throughput run (it takes about a minute).
     #[arg(long)]
@@ -69,10 +74,18 @@ pub fn run(a: BenchArgs) -> Result<()> {
     if !a.no_train {
         let (il_s, rl_ep_s, il_epoch_s) = training_throughput()?;
         let full = 3000.0 * il_s + 50.0 * il_epoch_s * 3000.0 / 200.0 + 10_000.0 * rl_ep_s;
-        println!("| training, CAM-RL, 10 humans: demonstrations | 200 episodes | {:.2} s |", il_s * 200.0);
-        println!("| training, CAM-RL, 10 humans: one imitation epoch | 200 demos | {il_epoch_s:.1} s |");
+        println!(
+            "| training, CAM-RL, 10 humans: demonstrations | 200 episodes | {:.2} s |",
+            il_s * 200.0
+        );
+        println!(
+            "| training, CAM-RL, 10 humans: one imitation epoch | 200 demos | {il_epoch_s:.1} s |"
+        );
         println!("| training, CAM-RL, 10 humans: RL episode incl. 100 batches | | {rl_ep_s:.2} s ({:.0} episodes/min) |", 60.0 / rl_ep_s);
-        println!("| projected full schedule (3k IL × 50 epochs + 10k RL) | | {:.1} h |", full / 3600.0);
+        println!(
+            "| projected full schedule (3k IL × 50 epochs + 10k RL) | | {:.1} h |",
+            full / 3600.0
+        );
     }
     Ok(())
 }
@@ -91,13 +104,23 @@ fn sim_steps_per_second(n: usize, budget: Duration) -> Result<f64> {
         for _ in 0..256 {
             humans.clear();
             humans.extend(world.humans.iter().map(|h| h.state.observable()));
-            let obs = Observation { robot: &world.robot, humans: &humans, time: world.time, time_step: cfg.time_step };
+            let obs = Observation {
+                robot: &world.robot,
+                humans: &humans,
+                time: world.time,
+                time_step: cfg.time_step,
+            };
             let action = robot.act(&obs)?;
             let r = sim.step(&mut world, &cfg, action)?;
             steps += 1;
             if r.event.outcome().is_some() {
                 case += 1;
-                world = scenario::generate(ScenarioKind::Circle, &cfg, n, case_seed(Phase::Test, case % 500));
+                world = scenario::generate(
+                    ScenarioKind::Circle,
+                    &cfg,
+                    n,
+                    case_seed(Phase::Test, case % 500),
+                );
             }
         }
     }
@@ -105,11 +128,20 @@ fn sim_steps_per_second(n: usize, budget: Duration) -> Result<f64> {
 }
 
 /// p50 and p99 of one decision with `n` humans of a paper-preset world, ms.
-fn decision_latency(policy: &mut LookaheadPolicy, n: usize, budget: Duration) -> Result<(f64, f64)> {
+fn decision_latency(
+    policy: &mut LookaheadPolicy,
+    n: usize,
+    budget: Duration,
+) -> Result<(f64, f64)> {
     let cfg = SimConfig::default();
     let world = scenario::generate(ScenarioKind::Circle, &cfg, n, case_seed(Phase::Test, 0));
     let humans: Vec<_> = world.humans.iter().map(|h| h.state.observable()).collect();
-    let obs = Observation { robot: &world.robot, humans: &humans, time: 0.0, time_step: cfg.time_step };
+    let obs = Observation {
+        robot: &world.robot,
+        humans: &humans,
+        time: 0.0,
+        time_step: cfg.time_step,
+    };
     for _ in 0..5 {
         policy.act(&obs)?;
     }
@@ -120,7 +152,10 @@ fn decision_latency(policy: &mut LookaheadPolicy, n: usize, budget: Duration) ->
         policy.act(&obs)?;
         samples.push(t.elapsed().as_secs_f64() * 1e3);
     }
-    Ok((percentile(&mut samples, 0.5), percentile(&mut samples, 0.99)))
+    Ok((
+        percentile(&mut samples, 0.5),
+        percentile(&mut samples, 0.99),
+    ))
 }
 
 /// p50 of one SGD step (forward, MSE, backward, momentum update) at batch 100 × 10 humans, ms.
@@ -142,7 +177,9 @@ fn sgd_step_ms(kind: NetKind, budget: Duration) -> Result<f64> {
     while start.elapsed() < budget || samples.len() < 20 {
         let t = Instant::now();
         opt.zero_grad();
-        let loss = (model.net().forward(&batch) - &target).square().mean(Kind::Float);
+        let loss = (model.net().forward(&batch) - &target)
+            .square()
+            .mean(Kind::Float);
         loss.backward();
         opt.step();
         samples.push(t.elapsed().as_secs_f64() * 1e3);
@@ -153,22 +190,41 @@ fn sgd_step_ms(kind: NetKind, budget: Duration) -> Result<f64> {
 /// A short real training run: (s per demonstration, s per RL episode, s per imitation epoch).
 fn training_throughput() -> Result<(f64, f64, f64)> {
     let dir = std::env::temp_dir().join(format!("camrl-bench-{}", std::process::id()));
-    let mut c = TrainConfig { name: "bench".into(), output_dir: dir.clone(), ..Default::default() };
+    let mut c = TrainConfig {
+        name: "bench".into(),
+        output_dir: dir.clone(),
+        ..Default::default()
+    };
     c.imitation.episodes = 200;
     c.imitation.epochs = 2;
     c.rl.episodes = 30;
     c.rl.validation_interval = 1_000_000;
     c.rl.validation_cases = 0;
     c.checkpoint_interval = 1_000_000;
-    let opts = RunOptions { progress: false, stop_after: Some(0), ..Default::default() };
+    let opts = RunOptions {
+        progress: false,
+        stop_after: Some(0),
+        ..Default::default()
+    };
     let _ = train(&c, &opts)?;
     let rows = camrl::train::read_log(&dir.join("bench").join("log.csv"))?;
-    let at = |e: usize| rows.iter().find(|r| r.phase == "il_epoch" && r.episode == e).map(|r| r.elapsed_s);
+    let at = |e: usize| {
+        rows.iter()
+            .find(|r| r.phase == "il_epoch" && r.episode == e)
+            .map(|r| r.elapsed_s)
+    };
     let (e0, e1) = (at(0).unwrap_or(0.0), at(1).unwrap_or(0.0));
     let epoch_s = e1 - e0;
     let demos = (e0 - epoch_s).max(0.0) / 200.0;
     let t1 = Instant::now();
-    let _ = train(&c, &RunOptions { progress: false, resume: true, ..Default::default() })?;
+    let _ = train(
+        &c,
+        &RunOptions {
+            progress: false,
+            resume: true,
+            ..Default::default()
+        },
+    )?;
     let rl_ep = t1.elapsed().as_secs_f64() / 30.0;
     let _ = std::fs::remove_dir_all(&dir);
     Ok((demos, rl_ep, epoch_s))

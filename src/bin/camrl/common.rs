@@ -51,22 +51,35 @@ impl PolicyArgs {
     pub fn build(&self, cfg: &SimConfig) -> Result<Box<dyn RobotPolicy>> {
         match self.policy.as_str() {
             "orca" => {
-                let params = OrcaParams { safety_space: self.safety_space, ..cfg.orca };
+                let params = OrcaParams {
+                    safety_space: self.safety_space,
+                    ..cfg.orca
+                };
                 Ok(Box::new(OrcaRobot::new(params)))
             }
             "cam_rl" | "sarl" | "lstm_rl" | "cadrl" => {
                 let Some(path) = &self.model else {
                     bail!("policy `{}` needs --model FILE (a trained model, e.g. models/cam_rl.safetensors)", self.policy)
                 };
-                let (model, meta) = ValueModel::load(path).with_context(|| format!("loading {}", path.display()))?;
-                let kind = serde_json::to_value(meta.architecture)?.as_str().unwrap_or_default().to_string();
+                let (model, meta) = ValueModel::load(path)
+                    .with_context(|| format!("loading {}", path.display()))?;
+                let kind = serde_json::to_value(meta.architecture)?
+                    .as_str()
+                    .unwrap_or_default()
+                    .to_string();
                 if kind != self.policy {
-                    bail!("{} holds a `{kind}` network, not `{}`", path.display(), self.policy);
+                    bail!(
+                        "{} holds a `{kind}` network, not `{}`",
+                        path.display(),
+                        self.policy
+                    );
                 }
                 let policy = LookaheadPolicy::new(Box::new(model), &LookaheadConfig::for_sim(cfg))?;
                 Ok(Box::new(policy))
             }
-            other => bail!("unknown policy `{other}` (expected orca, cam_rl, sarl, lstm_rl or cadrl)"),
+            other => {
+                bail!("unknown policy `{other}` (expected orca, cam_rl, sarl, lstm_rl or cadrl)")
+            }
         }
     }
 

@@ -40,7 +40,9 @@ pub fn parse_phase(s: &str) -> Result<Phase, String> {
         "test" => Ok(Phase::Test),
         "val" => Ok(Phase::Val),
         "train" => Ok(Phase::Train),
-        other => Err(format!("unknown phase `{other}` (expected test, val or train)")),
+        other => Err(format!(
+            "unknown phase `{other}` (expected test, val or train)"
+        )),
     }
 }
 
@@ -58,13 +60,22 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let name = a.policy.display_name();
     // Fail early, on the main thread, with the real error.
     a.policy.build(&sim)?;
-    let factory = || a.policy.build(&sim).map_err(|e| EvalError::Policy(format!("{e:#}")));
+    let factory = || {
+        a.policy
+            .build(&sim)
+            .map_err(|e| EvalError::Policy(format!("{e:#}")))
+    };
     let report = evaluate(&spec, &name, &factory, a.threads, !a.quiet)?;
     print!("{}", metrics_table(&[&report]));
     let path = a.json.unwrap_or_else(|| {
-        PathBuf::from(format!("runs/eval/{name}_{}_{}h_{}.json", a.world.scenario, a.world.humans, a.world.preset))
+        PathBuf::from(format!(
+            "runs/eval/{name}_{}_{}h_{}.json",
+            a.world.scenario, a.world.humans, a.world.preset
+        ))
     });
-    report.write_json(&path).with_context(|| format!("writing {}", path.display()))?;
+    report
+        .write_json(&path)
+        .with_context(|| format!("writing {}", path.display()))?;
     eprintln!("report written to {}", path.display());
     Ok(())
 }

@@ -21,7 +21,11 @@ pub struct PlotArgs {
 
 /// Runs `camrl plot`.
 pub fn run(a: PlotArgs) -> Result<()> {
-    let log = if a.log.is_dir() { a.log.join("log.csv") } else { a.log.clone() };
+    let log = if a.log.is_dir() {
+        a.log.join("log.csv")
+    } else {
+        a.log.clone()
+    };
     let rows = read_log(&log)?;
     let out = a.out.unwrap_or_else(|| log.with_file_name("curves.png"));
     let panels = panels(&rows, a.window.max(1));
@@ -30,7 +34,11 @@ pub fn run(a: PlotArgs) -> Result<()> {
     Ok(())
 }
 
-fn moving_average(rows: &[&LogRow], f: impl Fn(&LogRow) -> Option<f64>, window: usize) -> Vec<(f64, f64)> {
+fn moving_average(
+    rows: &[&LogRow],
+    f: impl Fn(&LogRow) -> Option<f64>,
+    window: usize,
+) -> Vec<(f64, f64)> {
     let mut out = Vec::new();
     let mut buf = std::collections::VecDeque::new();
     let mut sum = 0.0;
@@ -52,7 +60,9 @@ fn panels(rows: &[LogRow], w: usize) -> Vec<Panel> {
     let val: Vec<&LogRow> = rows.iter().filter(|r| r.phase == "val").collect();
     let il: Vec<&LogRow> = rows.iter().filter(|r| r.phase == "il_epoch").collect();
     let points = |rs: &[&LogRow], f: &dyn Fn(&LogRow) -> Option<f64>| -> Vec<(f64, f64)> {
-        rs.iter().filter_map(|r| f(r).map(|v| (r.episode as f64, v))).collect()
+        rs.iter()
+            .filter_map(|r| f(r).map(|v| (r.episode as f64, v)))
+            .collect()
     };
     let mut panels = vec![];
     if !rl.is_empty() || !val.is_empty() {
@@ -61,10 +71,26 @@ fn panels(rows: &[LogRow], w: usize) -> Vec<Panel> {
             x_label: "RL episode".into(),
             y_label: "rate".into(),
             series: vec![
-                Series { label: "success".into(), points: moving_average(&rl, |r| r.success, w), markers: false },
-                Series { label: "collision".into(), points: moving_average(&rl, |r| r.collision, w), markers: false },
-                Series { label: "timeout".into(), points: moving_average(&rl, |r| r.timeout, w), markers: false },
-                Series { label: "validation success".into(), points: points(&val, &|r| r.success), markers: true },
+                Series {
+                    label: "success".into(),
+                    points: moving_average(&rl, |r| r.success, w),
+                    markers: false,
+                },
+                Series {
+                    label: "collision".into(),
+                    points: moving_average(&rl, |r| r.collision, w),
+                    markers: false,
+                },
+                Series {
+                    label: "timeout".into(),
+                    points: moving_average(&rl, |r| r.timeout, w),
+                    markers: false,
+                },
+                Series {
+                    label: "validation success".into(),
+                    points: points(&val, &|r| r.success),
+                    markers: true,
+                },
             ],
         });
         panels.push(Panel {
@@ -72,8 +98,16 @@ fn panels(rows: &[LogRow], w: usize) -> Vec<Panel> {
             x_label: "RL episode".into(),
             y_label: "value".into(),
             series: vec![
-                Series { label: "return".into(), points: moving_average(&rl, |r| r.reward, w), markers: false },
-                Series { label: "loss ×10".into(), points: moving_average(&rl, |r| r.loss.map(|l| l * 10.0), w), markers: false },
+                Series {
+                    label: "return".into(),
+                    points: moving_average(&rl, |r| r.reward, w),
+                    markers: false,
+                },
+                Series {
+                    label: "loss ×10".into(),
+                    points: moving_average(&rl, |r| r.loss.map(|l| l * 10.0), w),
+                    markers: false,
+                },
             ],
         });
     }
@@ -82,7 +116,11 @@ fn panels(rows: &[LogRow], w: usize) -> Vec<Panel> {
             title: "Imitation: value MSE per epoch".into(),
             x_label: "epoch".into(),
             y_label: "MSE".into(),
-            series: vec![Series { label: "loss".into(), points: points(&il, &|r| r.loss), markers: false }],
+            series: vec![Series {
+                label: "loss".into(),
+                points: points(&il, &|r| r.loss),
+                markers: false,
+            }],
         });
     }
     panels

@@ -35,7 +35,14 @@ pub fn run(a: SimArgs) -> Result<()> {
     let seed = a.seed.unwrap_or_else(|| case_seed(a.phase, a.case));
     let mut world = scenario::generate(a.world.scenario, &cfg, a.world.humans, seed);
     let mut policy = a.policy.build(&cfg)?;
-    let (rec, traj) = run_episode(&mut world, &cfg, policy.as_mut(), a.case, seed, a.plot.is_some())?;
+    let (rec, traj) = run_episode(
+        &mut world,
+        &cfg,
+        policy.as_mut(),
+        a.case,
+        seed,
+        a.plot.is_some(),
+    )?;
     println!(
         "seed {seed}: {} after {:.2} s, path {:.2} m, min separation {:.3} m, discounted return {:.3}",
         rec.outcome, rec.time, rec.path_length, rec.min_separation, rec.discounted_return

@@ -33,17 +33,28 @@ pub fn run(a: TrainArgs) -> Result<()> {
     if let Some(dir) = a.output_dir {
         cfg.output_dir = dir;
     }
-    let opts = RunOptions { resume: a.resume, stop_after: a.stop_after, progress: !a.quiet, git_commit: git_commit() };
+    let opts = RunOptions {
+        resume: a.resume,
+        stop_after: a.stop_after,
+        progress: !a.quiet,
+        git_commit: git_commit(),
+    };
     let s = train(&cfg, &opts).with_context(|| format!("training with {}", a.config.display()))?;
     if let Some(d) = &s.demos {
-        println!("demonstrations: {} episodes, {} kept, {} transitions", d.episodes, d.kept, d.transitions);
+        println!(
+            "demonstrations: {} episodes, {} kept, {} transitions",
+            d.episodes, d.kept, d.transitions
+        );
     }
     if let Some((first, last)) = s.imitation_loss {
         println!("imitation loss: {first:.5} (first epoch) -> {last:.5} (last epoch)");
     }
     println!("RL episodes done: {}", s.rl_episodes_done);
     if let Some(m) = &s.last_validation {
-        println!("last validation: SR {:.2} CR {:.2} TO {:.2}", m.success_rate, m.collision_rate, m.timeout_rate);
+        println!(
+            "last validation: SR {:.2} CR {:.2} TO {:.2}",
+            m.success_rate, m.collision_rate, m.timeout_rate
+        );
     }
     println!("model: {}", s.model_path.display());
     if let Some(b) = &s.best_model_path {

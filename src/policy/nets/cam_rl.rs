@@ -28,7 +28,9 @@
 //! `robot_gru.{w_ih,b_ih,b_hh}`, `psi_hr.{i}.{weight,bias}`, `chi_v.{i}.{weight,bias}` and, for
 //! the scalar ablation only, `attention_score.{i}.{weight,bias}`.
 
-use super::gru::{exp_impl, host, madd, with_best_simd, BiGru, GruScratch, ZeroStateGruCell};
+use super::gru::{
+    buffer, exp_impl, host, host_mut, madd, with_best_simd, BiGru, GruScratch, ZeroStateGruCell,
+};
 use super::{NetKind, StateBatch, ValueNet, HUMAN_DIM, ROBOT_DIM};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
@@ -157,6 +159,40 @@ impl Mlp {
             }
         }
         Ok(y)
+    }
+
+    /// [`Mlp::forward_fm`] writing each layer's output into a persistent buffer of `outs`.
+    fn forward_fm_into<'a>(
+        &self,
+        x_ones: &Tensor,
+        last_bias: bool,
+        outs: &'a mut Vec<Option<Tensor>>,
+    ) -> Result<&'a Tensor, TchError> {
+        let last = self.layers.len().saturating_sub(1);
+        outs.resize_with(self.layers.len(), || None);
+        let m = x_ones.size().get(1).copied().unwrap_or(0);
+        for (i, (w, b)) in self.layers.iter().enumerate() {
+            let (done, rest) = outs.split_at_mut(i);
+            let input = match i {
+                0 => x_ones,
+                _ => done[i - 1]
+                    .as_ref()
+                    .ok_or_else(|| TchError::Shape("forward_fm_into: missing layer".into()))?,
+            };
+            let out = buffer(&mut rest[0], &[w.size()[0], m])?;
+            let _ = match (i, i == last) {
+                (0, true) if !last_bias => w.f_mm_out(out, &input.f_narrow(0, 0, w.size()[1])?)?,
+                (0, _) => Tensor::f_cat(&[w, &b.f_unsqueeze(1)?], 1)?.f_mm_out(out, input)?,
+                (_, true) if !last_bias => w.f_mm_out(out, input)?,
+                _ => b.f_unsqueeze(1)?.f_addmm_out(out, w, input)?,
+            };
+            if i < last {
+                let _ = out.shallow_clone().f_relu_()?;
+            }
+        }
+        outs.get(last)
+            .and_then(Option::as_ref)
+            .ok_or_else(|| TchError::Shape("forward_fm_into: no layers".into()))
     }
 
     /// The last layer's bias.
@@ -336,8 +372,10 @@ struct Host {
     /// `[B, 2H]` r_o, batch-major, and `[2H, B]` feature-major.
     r_o: Vec<f32>,
     r_o_fm: Vec<f32>,
-    /// `[2H, N·B]` κ, then the softmax weights w (per-feature path).
-    kappa: Vec<f32>,
+    /// `[2H + 1, N·B]` κ with a row of ones, then (first 2H rows) the softmax weights w of
+    /// the per-feature path; and the outputs of ψ_hr's layers.
+    kappa: Option<Tensor>,
+    psi: Vec<Option<Tensor>>,
     /// `[B, 4H]` the value head's input [λ ; r_o].
     joint: Vec<f32>,
     /// `[B, N]` attention.
@@ -408,15 +446,24 @@ impl CamRl {
             let humans = host_of(&batch.humans, c0)?;
             let mask = host_of(&batch.mask, c1)?;
             let padded = mask.iter().any(|&m| m < 0.5);
-            // 2.–3. κ [2H, N·B] straight out of the fused Bi-GRU.
-            self.human_gru.infer(
-                humans,
-                padded.then_some(mask),
-                (b, n),
-                &host.r_o_fm,
-                &mut host.gru,
-                &mut host.kappa,
-            )?;
+            // 2.–3. κ [2H, N·B] straight out of the fused Bi-GRU, plus a row of ones for the
+            // first layers' biases (see `Mlp::forward_fm`).
+            let kappa_t = buffer(&mut host.kappa, &[(f + 1) as i64, (n * b) as i64])?;
+            {
+                // SAFETY: `kappa_t` comes from `buffer` and no other handle to it is used
+                // while this slice lives (it ends before the next op reads the tensor).
+                let kappa = unsafe { host_mut(kappa_t)? };
+                let (rows, ones) = kappa.split_at_mut(f * n * b);
+                self.human_gru.infer(
+                    humans,
+                    padded.then_some(mask),
+                    (b, n),
+                    &host.r_o_fm,
+                    &mut host.gru,
+                    rows,
+                )?;
+                ones.fill(1.0);
+            }
             host.mask_hm.clear();
             if padded {
                 host.mask_hm
@@ -425,21 +472,18 @@ impl CamRl {
             for (has, m) in host.has_humans.iter_mut().zip(mask.chunks_exact(n)) {
                 *has = m.iter().any(|&v| v > 0.5);
             }
-            // 4. β = ψ_hr(κ), feature-major: [2H, N·B] = W₂ relu(W₁ κ + b₁) + b₂.
-            // κ gets a row of ones for the first layers' biases (see `Mlp::forward_fm`).
-            host.kappa.truncate(f * n * b);
-            host.kappa.resize((f + 1) * n * b, 1.0);
-            let kappa =
-                Tensor::f_from_slice(&host.kappa)?.f_view([(f + 1) as i64, (n * b) as i64])?;
-            // β without its bias b₂: Σ_i α_i = 1, so b₂ is added to λ once per state instead.
-            let beta_t = self.psi_hr.forward_fm(&kappa, false)?;
-            let beta = host_of(&beta_t, c2)?;
+            // 4. β = ψ_hr(κ), feature-major: [2H, N·B] = W₂ relu(W₁ κ + b₁) (+ b₂, which is
+            // added to λ once per state instead: Σ_i α_i = 1).
+            let beta_t = self.psi_hr.forward_fm_into(kappa_t, false, &mut host.psi)?;
+            let beta = host_of(beta_t, c2)?;
             // 5.–6. attention and λ.
             let sizes = (b, n, f);
             match &self.score {
                 None => {
+                    // SAFETY: as above; ψ_hr is done with κ, and β is another tensor.
+                    let weights = unsafe { host_mut(kappa_t)? };
                     let parts = Parts {
-                        weights: &mut host.kappa,
+                        weights,
                         mask_hm: &host.mask_hm,
                         total: &mut host.total,
                         weighted: &mut host.weighted,
@@ -450,7 +494,7 @@ impl CamRl {
                     with_best_simd!(F => per_feature::<F>(sizes, parts, beta))
                 }
                 Some(mlp) => {
-                    let scores_t = mlp.forward_fm(&kappa, true)?;
+                    let scores_t = mlp.forward_fm(kappa_t, true)?;
                     let scores = host_of(&scores_t, c3)?;
                     scalar(
                         sizes,
