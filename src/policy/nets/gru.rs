@@ -297,14 +297,54 @@ pub(crate) fn host<'a>(t: &'a Tensor, buf: &'a mut Vec<f32>) -> Result<&'a [f32]
     Ok(buf.as_slice())
 }
 
-/// Reusable host buffers of the fused Bi-GRU (kept by the caller between calls, so that no
-/// large buffer is allocated — and page-faulted — per call).
+/// A persistent f32 CPU tensor of `shape` kept in `slot` (allocated again only when the shape
+/// changes), for `*_out` ops: large outputs then keep their memory between calls instead of
+/// being allocated, page-faulted and freed per call.
+pub(crate) fn buffer<'a>(
+    slot: &'a mut Option<Tensor>,
+    shape: &[i64],
+) -> Result<&'a Tensor, TchError> {
+    if slot.as_ref().is_none_or(|t| t.size() != shape) {
+        *slot = Some(Tensor::f_zeros(shape, (Kind::Float, tch::Device::Cpu))?);
+    }
+    slot.as_ref()
+        .ok_or_else(|| TchError::Shape("buffer: not allocated".into()))
+}
+
+/// The f32 data of a tensor made by [`buffer`], mutably.
+///
+/// # Safety
+/// No other handle to the tensor's storage may be used while the slice lives (tensors from
+/// [`buffer`] are only ever passed by reference to synchronous CPU ops, never cloned).
+// The tensor handle is shared (`&Tensor`) but its storage is exclusively the caller's: tch gives
+// no `&mut` access to a tensor's data, so the exclusivity is the documented contract above.
+#[allow(clippy::mut_from_ref)]
+pub(crate) unsafe fn host_mut(t: &Tensor) -> Result<&mut [f32], TchError> {
+    let n = t.numel();
+    if t.f_kind()? != Kind::Float || t.device() != tch::Device::Cpu || !t.is_contiguous() {
+        return Err(TchError::Kind(
+            "host_mut: not a contiguous f32 CPU tensor".into(),
+        ));
+    }
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    // SAFETY: a contiguous f32 CPU tensor of `n` initialised elements (from `Tensor::zeros`);
+    // exclusivity is the caller's contract.
+    Ok(unsafe { std::slice::from_raw_parts_mut(t.data_ptr() as *mut f32, n) })
+}
+
+/// Reusable buffers of the fused Bi-GRU (kept by the caller between calls, so that no large
+/// buffer is allocated — and page-faulted — per call).
 #[derive(Debug, Default)]
 pub struct GruScratch {
     xs: Vec<f32>,
     state: Vec<f32>,
     masks: Vec<f32>,
     copy: Vec<f32>,
+    /// `[2, 3H, N·B]` input projections and `[2, 3H, B]` recurrent products.
+    gi: Option<Tensor>,
+    gh: Option<Tensor>,
 }
 
 /// Sizes of one fused recurrence.
@@ -422,16 +462,16 @@ impl BiGru {
         (b, n): (usize, usize),
         scale: &[f32],
         scratch: &mut GruScratch,
-        out: &mut Vec<f32>,
+        out: &mut [f32],
     ) -> Result<(), TchError> {
         let h = self.hidden as usize;
         let f = self.w_ih[0].size().get(1).copied().unwrap_or(0) as usize;
-        // Every element is written below (each position once per direction): no zero fill.
-        out.resize(2 * h * n * b, 0.0);
         if n == 0 || b == 0 {
             return Ok(());
         }
+        // Every element of `out` is written below (each position once per direction).
         if humans.len() < b * n * f
+            || out.len() < 2 * h * n * b
             || scale.len() < 2 * h * b
             || mask.is_some_and(|m| m.len() < b * n)
         {
@@ -468,9 +508,10 @@ impl BiGru {
             1,
         )?;
         let w_ih = Tensor::f_cat(&[Tensor::f_stack(&self.w_ih, 0)?, bias.f_unsqueeze(2)?], 2)?;
-        let gi_t = w_ih.f_bmm(&xs)?;
+        let gi_t = buffer(&mut scratch.gi, &[2, 3 * h as i64, (n * b) as i64])?;
+        let _ = w_ih.f_bmm_out(gi_t, &xs)?;
         let mut gi_buf = Vec::new();
-        let gi = host(&gi_t, &mut gi_buf)?;
+        let gi = host(gi_t, &mut gi_buf)?;
         let w_hh = Tensor::f_stack(&self.w_hh, 0)?;
         let mut b_hh_buf = Vec::new();
         let b_hh = host(&b_hh_t, &mut b_hh_buf)?;
@@ -493,8 +534,9 @@ impl BiGru {
                 with_best_simd!(F => gru_step::<F>(dims, 0, gi, None, b_hh, state, masks, scale, out));
             } else {
                 let st = Tensor::f_from_slice(state)?.f_view([2, h as i64, b as i64])?;
-                let gh_t = w_hh.f_bmm(&st)?;
-                let gh = host(&gh_t, &mut scratch.copy)?;
+                let gh_t = buffer(&mut scratch.gh, &[2, 3 * h as i64, b as i64])?;
+                let _ = w_hh.f_bmm_out(gh_t, &st)?;
+                let gh = host(gh_t, &mut scratch.copy)?;
                 with_best_simd!(F => gru_step::<F>(
                     dims,
                     t,
@@ -616,9 +658,18 @@ mod tests {
             assert!((sigmoid_f32(x) - s).abs() < 2e-7, "sigmoid({x})");
             assert!((tanh_f32(x) - x.tanh()).abs() < 3e-7, "tanh({x})");
             // The fused variant (what AVX2 + FMA machines run) is as accurate.
-            assert!(((exp_impl::<true>(x) - e) / e).abs() < 5e-7, "fused exp({x})");
-            assert!((sigmoid_impl::<true>(x) - s).abs() < 2e-7, "fused sigmoid({x})");
-            assert!((tanh_impl::<true>(x) - x.tanh()).abs() < 3e-7, "fused tanh({x})");
+            assert!(
+                ((exp_impl::<true>(x) - e) / e).abs() < 5e-7,
+                "fused exp({x})"
+            );
+            assert!(
+                (sigmoid_impl::<true>(x) - s).abs() < 2e-7,
+                "fused sigmoid({x})"
+            );
+            assert!(
+                (tanh_impl::<true>(x) - x.tanh()).abs() < 3e-7,
+                "fused tanh({x})"
+            );
             x += 0.0137;
         }
         assert!(exp_f32(f32::NAN).is_nan());
@@ -645,6 +696,7 @@ mod tests {
         let scale_fm = scale.transpose(0, 1).contiguous();
         let sc = host(&scale_fm, &mut sc).unwrap();
         let mut scratch = GruScratch::default();
+        out.resize(12 * n * b, 0.0);
         tch::no_grad(|| gru.infer(hum, Some(m), (b, n), sc, &mut scratch, &mut out)).unwrap();
         // Feature-major [2H, N·B] → [N, B, 2H].
         let got = Tensor::from_slice(&out)
