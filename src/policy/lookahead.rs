@@ -163,8 +163,13 @@ impl Lookahead {
             return Err(PolicyError::NonFiniteInput { what: "time step" });
         }
         let robot = obs.robot;
-        // Checked here (not only by the builder) so that a bad human fails before any work.
+        // Checked here (not only by the builder) so that a bad robot state fails before any work.
         JointState::new(robot, &[]).map_err(state_error)?;
+        if robot.v_pref < 0.0 {
+            return Err(PolicyError::NonFiniteInput {
+                what: "robot preferred speed (negative)",
+            });
+        }
         self.predicted.clear();
         self.predicted
             .extend(obs.humans.iter().map(|h| ObservableState {
