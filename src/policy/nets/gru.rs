@@ -339,12 +339,12 @@ pub(crate) unsafe fn host_mut(t: &Tensor) -> Result<&mut [f32], TchError> {
 #[derive(Debug, Default)]
 pub struct GruScratch {
     xs: Vec<f32>,
-    state: Vec<f32>,
     masks: Vec<f32>,
     copy: Vec<f32>,
-    /// `[2, 3H, N·B]` input projections and `[2, 3H, B]` recurrent products.
+    /// `[2, 3H, N·B]` input projections, `[2, 3H, B]` recurrent products, `[2, H, B]` state.
     gi: Option<Tensor>,
     gh: Option<Tensor>,
+    state: Option<Tensor>,
 }
 
 /// Sizes of one fused recurrence.
@@ -525,30 +525,24 @@ impl BiGru {
                 }
             }
         }
-        let state = &mut scratch.state;
-        state.clear();
-        state.resize(2 * h * b, 0.0);
+        // The state lives in a persistent [2, H, B] tensor: the kernel writes it in place and
+        // the next step's `bmm` reads it, with no copy in between.
+        let st = buffer(&mut scratch.state, &[2, h as i64, b as i64])?;
+        let gh_t = buffer(&mut scratch.gh, &[2, 3 * h as i64, b as i64])?;
         for t in 0..n {
             let masks = mask.map(|_| &scratch.masks[t * 2 * b..(t + 1) * 2 * b]);
-            if t == 0 {
-                with_best_simd!(F => gru_step::<F>(dims, 0, gi, None, b_hh, state, masks, scale, out));
+            let gh = if t == 0 {
+                None
             } else {
-                let st = Tensor::f_from_slice(state)?.f_view([2, h as i64, b as i64])?;
-                let gh_t = buffer(&mut scratch.gh, &[2, 3 * h as i64, b as i64])?;
-                let _ = w_hh.f_bmm_out(gh_t, &st)?;
-                let gh = host(gh_t, &mut scratch.copy)?;
-                with_best_simd!(F => gru_step::<F>(
-                    dims,
-                    t,
-                    gi,
-                    Some(gh),
-                    b_hh,
-                    state,
-                    masks,
-                    scale,
-                    out
-                ));
+                let _ = w_hh.f_bmm_out(gh_t, st)?;
+                Some(host(gh_t, &mut scratch.copy)?)
+            };
+            // SAFETY: `st` comes from `buffer`; the slice ends before the next op reads it.
+            let state = unsafe { host_mut(st)? };
+            if t == 0 {
+                state.fill(0.0);
             }
+            with_best_simd!(F => gru_step::<F>(dims, t, gi, gh, b_hh, state, masks, scale, out));
         }
         Ok(())
     }
