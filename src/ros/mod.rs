@@ -3,8 +3,9 @@
 //!
 //! Owns: message mirrors ([`msgs`]), ROS names and remapping, the `--ros-args` subset,
 //! parameter tables and ROS parameter files, the DDS participant (domain id, loopback
-//! by default), QoS presets ([`qos`]), and ROS time ([`RosClock`]). Does not own: node
-//! logic (`nav`), conversions between mirrors and `nav` types, or the nodes themselves.
+//! by default), QoS presets ([`qos`]), ROS time ([`RosClock`]), the conversions between
+//! mirrors and `nav`/`sim` types (`convert`, `convert_nav`, `convert_sim`) and the two nodes'
+//! thin plumbing (`nodes`). Does not own: navigation logic (`nav`) or the simulator (`sim`).
 //! It works around the `ros2-client` defects of DESIGN §7: names are resolved here
 //! (no `rt//`), `/clock` is read as `rosgraph_msgs/Clock`, `ROS_DOMAIN_ID` is honoured,
 //! and `--ros-args` and YAML parameters are parsed here.
