@@ -156,7 +156,7 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
     let mut summary_demos = None;
     let mut imitation_loss = None;
     if !progress.imitation_done {
-        let bar = bar(opts.progress, cfg.imitation.episodes, "demos");
+        let bar = progress_bar(opts.progress, cfg.imitation.episodes, "demos");
         let stats =
             collect_demonstrations(cfg, &mut memory, 2, &bar).map_err(TrainError::Episode)?;
         bar.finish_and_clear();
@@ -167,7 +167,7 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             stats.successes,
             stats.transitions
         );
-        let bar = bar_epochs(opts.progress, cfg.imitation.epochs);
+        let bar = progress_bar(opts.progress, cfg.imitation.epochs, "IL");
         let mut first_last = (f64::NAN, f64::NAN);
         for epoch in 0..cfg.imitation.epochs {
             let loss = imitation_epoch(cfg, &model, &mut optimizer, &memory, epoch);
@@ -229,7 +229,7 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
         LookaheadPolicy::new(sampler_net, &look).map_err(|e| TrainError::Config(e.to_string()))?;
     let discount = cfg.gamma.powf(sim.time_step * sim.robot_v_pref);
     let end = cfg.rl.episodes.min(opts.stop_after.unwrap_or(usize::MAX));
-    let bar = bar(opts.progress, cfg.rl.episodes, "RL");
+    let bar = progress_bar(opts.progress, cfg.rl.episodes, "RL");
     bar.set_position(progress.rl_episodes_done as u64);
     let mut last_validation = None;
     let mut recent: std::collections::VecDeque<Outcome> = std::collections::VecDeque::new();
@@ -516,7 +516,7 @@ fn acting_copy(
     Ok((vs, net))
 }
 
-fn bar(show: bool, len: usize, what: &str) -> ProgressBar {
+fn progress_bar(show: bool, len: usize, what: &str) -> ProgressBar {
     if !show {
         return ProgressBar::hidden();
     }
@@ -530,8 +530,4 @@ fn bar(show: bool, len: usize, what: &str) -> ProgressBar {
     );
     b.set_prefix(what.to_string());
     b
-}
-
-fn bar_epochs(show: bool, epochs: usize) -> ProgressBar {
-    bar(show, epochs, "IL")
 }
