@@ -162,6 +162,7 @@ fn decision(c: &mut Criterion) {
                 humans: &humans,
                 time: 0.0,
                 time_step: 0.25,
+                next_humans: None,
             };
             let mut engine = Lookahead::new(&LookaheadConfig::default()).expect("default config");
             group.bench_with_input(BenchmarkId::new(label, n), &n, |b, _| {
@@ -181,6 +182,7 @@ fn parts(c: &mut Criterion) {
         humans: &humans,
         time: 0.0,
         time_step: 0.25,
+        next_humans: None,
     };
     let mut group = c.benchmark_group("cam_rl_10_humans");
     let mut engine = Lookahead::new(&LookaheadConfig::default()).expect("default config");
@@ -262,6 +264,7 @@ fn table(filter: &str) {
                 humans: &humans,
                 time: 0.0,
                 time_step: 0.25,
+                next_humans: None,
             };
             let mut engine = Lookahead::new(&LookaheadConfig::default()).expect("default config");
             for _ in 0..100 {

@@ -43,6 +43,7 @@
 //!   `input_timeout`).
 
 mod config;
+mod deployed;
 mod error;
 mod goal;
 mod input;
@@ -53,6 +54,7 @@ mod tracking;
 mod watchdog;
 
 pub use config::NavConfig;
+pub use deployed::Deployed;
 pub use error::{ConfigError, InputKind, NavError};
 pub use goal::{goal_reached, is_new_goal, SAME_GOAL_DISTANCE};
 pub use input::{GoalInput, HumanTrack, HumansInput, OdomInput};

@@ -300,6 +300,7 @@ impl Navigator {
             humans: &self.observed,
             time: (now.stamp - self.goal_start).max(0.0),
             time_step: self.config.control_period,
+            next_humans: None,
         };
         let wanted = self
             .policy

@@ -7,14 +7,16 @@
 //!
 //! How it works ([`Lookahead::evaluate`]):
 //! 1. every human is predicted by its current velocity: p' = p + v·Δt (the node cannot query
-//!    real humans, so training uses the same model);
+//!    real humans), unless the observation carries the simulator's exact forecast
+//!    (`Observation::next_humans`, a training option: CrowdNav's `query_env`);
 //! 2. for each action a (world-frame velocity v_a): p_r' = p_r + v_a·Δt, velocity v_a;
 //!    d = min over humans of the swept centre distance between (p_r → p_r') and (p → p') minus
 //!    both radii; reached = |g − p_r'| < r; reward_a = `step_reward(cfg, d, reached, Δt)`;
 //! 3. the next joint states of all actions fill one [`BatchBuilder`] (no allocation after the
 //!    first decision) and go through the network in ONE batched forward under `tch::no_grad`;
-//! 4. score_a = reward_a + γ^{Δt·v_pref}·V_a; the best is the first maximum (NaN scores are
-//!    skipped; none finite is an error).
+//! 4. score_a = reward_a + γ^{Δt·v_pref}·V_a; the best is the first maximum, scores within
+//!    [`TIE_TOLERANCE`] of it counting as equal (NaN scores are skipped; none finite is an
+//!    error).
 //!
 //! [`LookaheadPolicy`] wraps this as a [`RobotPolicy`]: with probability ε it takes a uniformly
 //! random action instead (then the network is not run, as in CrowdNav), using its own seeded
@@ -28,8 +30,8 @@ use super::nets::ValueNet;
 use super::state::{BatchBuilder, JointState, StateError};
 use crate::geometry::{heading_of, swept_min_distance, Vec2};
 use crate::sim::{
-    step_reward, AgentState, ObservableState, Observation, PolicyError, Preset, RewardConfig,
-    SimConfig,
+    is_collision, step_reward, AgentState, ObservableState, Observation, PolicyError, Preset,
+    RewardConfig, SimConfig,
 };
 use serde::{Deserialize, Serialize};
 use tch::{Kind, Tensor};
@@ -37,6 +39,11 @@ use tch::{Kind, Tensor};
 mod policy;
 
 pub use policy::{LookaheadPolicy, SharedNet};
+
+/// Scores within this of the best so far count as tied, and a tie goes to the lower action
+/// index: a rounding change in an inference path (≈ 1e-7 on these values) then no longer
+/// changes the chosen action, and so the episode.
+pub const TIE_TOLERANCE: f64 = 1e-6;
 
 /// Parameters of the lookahead.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -49,6 +56,26 @@ pub struct LookaheadConfig {
     /// Reward of a predicted step (default: the `paper` preset's eq. 5). Use the reward of
     /// the simulator's preset, see [`LookaheadConfig::for_sim`].
     pub reward: RewardConfig,
+    /// How the humans' next states are predicted (default: `constant_velocity`).
+    pub humans: HumanPrediction,
+    /// Add γ̄·V(s') also when the predicted step ends the episode (collision, goal), as
+    /// CrowdNav's `predict` does (default: `true`). `false` scores such an action by its
+    /// reward alone, as the TD targets do (a terminal state has no future): otherwise a
+    /// collision next to the goal scores −0.1 + γ̄·V(near the goal) and can beat waiting.
+    pub value_after_terminal: bool,
+}
+
+/// How a lookahead predicts the humans one step ahead.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HumanPrediction {
+    /// p' = p + v·Δt: what a robot can do.
+    #[default]
+    ConstantVelocity,
+    /// The simulator's exact next states (`Observation::next_humans`), CrowdNav's
+    /// `query_env = true`, which CrowdNav uses in training *and* testing: only in simulation,
+    /// and an error where no forecast comes.
+    Simulator,
 }
 
 impl Default for LookaheadConfig {
@@ -57,6 +84,8 @@ impl Default for LookaheadConfig {
             gamma: 0.9,
             actions: ActionSpaceConfig::default(),
             reward: SimConfig::preset(Preset::Paper).reward,
+            humans: HumanPrediction::ConstantVelocity,
+            value_after_terminal: true,
         }
     }
 }
@@ -113,6 +142,8 @@ pub struct Lookahead {
     velocities: Vec<Vec2>,
     predicted: Vec<ObservableState>,
     rewards: Vec<f64>,
+    /// Whether each action's predicted step ends the episode (collision or goal).
+    terminal: Vec<bool>,
     values: Vec<f32>,
     scores: Vec<f64>,
     /// `[A·N]` attention in sorted-slot order; empty when the network has none.
@@ -139,6 +170,7 @@ impl Lookahead {
             velocities: Vec::new(),
             predicted: Vec::new(),
             rewards: Vec::new(),
+            terminal: Vec::new(),
             values: Vec::new(),
             scores: Vec::new(),
             attention: Vec::new(),
@@ -149,6 +181,16 @@ impl Lookahead {
     /// The configuration.
     pub fn config(&self) -> &LookaheadConfig {
         &self.config
+    }
+
+    /// Sets how the humans are predicted.
+    pub fn set_human_prediction(&mut self, humans: HumanPrediction) {
+        self.config.humans = humans;
+    }
+
+    /// Sets [`LookaheadConfig::value_after_terminal`].
+    pub fn set_value_after_terminal(&mut self, on: bool) {
+        self.config.value_after_terminal = on;
     }
 
     /// The action space.
@@ -172,15 +214,36 @@ impl Lookahead {
             });
         }
         self.predicted.clear();
-        self.predicted
-            .extend(obs.humans.iter().map(|h| ObservableState {
-                position: h.position + h.velocity * dt,
-                ..*h
-            }));
+        if self.config.humans == HumanPrediction::Simulator && obs.next_humans.is_none() {
+            return Err(PolicyError::Backend(
+                "this lookahead uses the simulator's forecast of the humans (query_env), and \
+                 the observation carries none"
+                    .into(),
+            ));
+        }
+        match obs.next_humans {
+            Some(next) if next.len() == obs.humans.len() => {
+                self.predicted.extend_from_slice(next);
+            }
+            Some(next) => {
+                return Err(PolicyError::Backend(format!(
+                    "{} forecast human states for {} observed humans",
+                    next.len(),
+                    obs.humans.len()
+                )));
+            }
+            None => self
+                .predicted
+                .extend(obs.humans.iter().map(|h| ObservableState {
+                    position: h.position + h.velocity * dt,
+                    ..*h
+                })),
+        }
         self.space
             .velocities_into(robot.v_pref, &mut self.velocities);
         self.builder.begin(obs.humans.len());
         self.rewards.clear();
+        self.terminal.clear();
         self.values.clear();
         self.scores.clear();
         self.attention.clear();
@@ -197,6 +260,8 @@ impl Lookahead {
             let reached_goal = (robot.goal - position).norm() < robot.radius;
             self.rewards
                 .push(step_reward(&self.config.reward, d_min, reached_goal, dt));
+            self.terminal
+                .push(reached_goal || is_collision(&self.config.reward, d_min));
             let heading = heading_of(&v, robot.heading);
             let next = AgentState {
                 position,
@@ -227,15 +292,23 @@ impl Lookahead {
         if let Some(att) = attention {
             copy_into(&att, a * self.builder.num_slots(), &mut self.attention)?;
         }
+        let future = |terminal: bool| !terminal || self.config.value_after_terminal;
         self.scores.extend(
             self.rewards
                 .iter()
                 .zip(&self.values)
-                .map(|(r, v)| r + self.discount * f64::from(*v)),
+                .zip(&self.terminal)
+                .map(|((r, v), &t)| {
+                    if future(t) {
+                        r + self.discount * f64::from(*v)
+                    } else {
+                        *r
+                    }
+                }),
         );
         let mut best: Option<(usize, f64)> = None;
         for (i, &s) in self.scores.iter().enumerate() {
-            if !s.is_nan() && best.is_none_or(|(_, b)| s > b) {
+            if !s.is_nan() && best.is_none_or(|(_, b)| s > b + TIE_TOLERANCE) {
                 best = Some((i, s));
             }
         }
@@ -373,6 +446,7 @@ mod tests {
             humans,
             time: 0.0,
             time_step: 0.25,
+            next_humans: None,
         }
     }
 
@@ -414,5 +488,139 @@ mod tests {
                 max: 1.0
             }
         );
+    }
+
+    /// V = 0 for every state: the scores are the predicted rewards alone.
+    struct Zero;
+
+    impl ValueNet for Zero {
+        fn kind(&self) -> crate::policy::nets::NetKind {
+            crate::policy::nets::NetKind::CamRl
+        }
+        fn forward(&self, batch: &crate::policy::nets::StateBatch) -> Tensor {
+            batch.robot.select(1, 0) * 0.0
+        }
+    }
+
+    #[test]
+    fn a_forecast_replaces_the_constant_velocity_prediction() {
+        let r = robot((0.0, 5.0));
+        let space = ActionSpace::default();
+        let straight = space
+            .index_of(Action::Move {
+                heading: 4,
+                speed: 4,
+            })
+            .unwrap();
+        // A human standing 1.2 m to the side: constant velocity keeps it there, clear of the
+        // straight action (swept distance 1.2 − 0.6 m).
+        let now = [ObservableState {
+            position: Vec2::new(1.2, 0.25),
+            velocity: Vec2::zeros(),
+            radius: 0.3,
+        }];
+        let mut engine = Lookahead::new(&LookaheadConfig::default()).unwrap();
+        engine.prepare(&obs(&r, &now)).unwrap();
+        assert_eq!(engine.rewards()[straight], 0.0);
+        // The simulator knows it steps into the robot's path.
+        let next = [ObservableState {
+            position: Vec2::new(0.0, 0.25),
+            velocity: Vec2::new(-4.8, 0.0),
+            radius: 0.3,
+        }];
+        let o = Observation {
+            next_humans: Some(&next),
+            ..obs(&r, &now)
+        };
+        engine.prepare(&o).unwrap();
+        assert_eq!(
+            engine.rewards()[straight],
+            -0.1,
+            "collision under the forecast"
+        );
+        // The next joint state holds the forecast: the human on the robot (agent-centric 0, 0).
+        let h = engine.next_state(straight).unwrap().humans[0];
+        assert!(h[0].abs() < 1e-6 && h[1].abs() < 1e-6, "{h:?}");
+        // A forecast of the wrong length is an error, not a silent fallback.
+        let o = Observation {
+            next_humans: Some(&[]),
+            ..obs(&r, &now)
+        };
+        assert!(engine.prepare(&o).is_err());
+    }
+
+    #[test]
+    fn ties_within_the_tolerance_go_to_the_lower_index() {
+        // With V = 0 and no humans every non-goal action scores 0: all tied, index 0 wins.
+        let r = robot((0.0, 5.0));
+        let mut engine = Lookahead::new(&LookaheadConfig::default()).unwrap();
+        assert_eq!(engine.evaluate(&Zero, &obs(&r, &[])).unwrap(), 0);
+        // Far from the goal a net that adds less than the tolerance to a later action does
+        // not move the choice; more than the tolerance does.
+        struct Bump(f64);
+        impl ValueNet for Bump {
+            fn kind(&self) -> crate::policy::nets::NetKind {
+                crate::policy::nets::NetKind::CamRl
+            }
+            fn forward(&self, batch: &crate::policy::nets::StateBatch) -> Tensor {
+                let b = batch.robot.size()[0];
+                let mut v = vec![0.0f32; b as usize];
+                v[7] = self.0 as f32;
+                Tensor::from_slice(&v)
+            }
+        }
+        let discount = 0.9f64.powf(0.25);
+        assert_eq!(
+            engine
+                .evaluate(&Bump(0.5 * TIE_TOLERANCE / discount), &obs(&r, &[]))
+                .unwrap(),
+            0
+        );
+        assert_eq!(
+            engine
+                .evaluate(&Bump(4.0 * TIE_TOLERANCE / discount), &obs(&r, &[]))
+                .unwrap(),
+            7
+        );
+    }
+
+    #[test]
+    fn without_value_after_terminal_a_collision_scores_its_reward_alone() {
+        // A human right in front; V = 1 everywhere (a net that loves every state).
+        struct One;
+        impl ValueNet for One {
+            fn kind(&self) -> crate::policy::nets::NetKind {
+                crate::policy::nets::NetKind::CamRl
+            }
+            fn forward(&self, batch: &crate::policy::nets::StateBatch) -> Tensor {
+                batch.robot.select(1, 0) * 0.0 + 1.0
+            }
+        }
+        let r = robot((0.0, 5.0));
+        let humans = [ObservableState {
+            position: Vec2::new(0.0, 0.7),
+            velocity: Vec2::zeros(),
+            radius: 0.3,
+        }];
+        let straight = ActionSpace::default()
+            .index_of(Action::Move {
+                heading: 4,
+                speed: 4,
+            })
+            .unwrap();
+        let mut with = Lookahead::new(&LookaheadConfig::default()).unwrap();
+        with.evaluate(&One, &obs(&r, &humans)).unwrap();
+        let d = with.discount();
+        assert!((with.scores()[straight] - (-0.1 + d)).abs() < 1e-6);
+        let mut without = Lookahead::new(&LookaheadConfig {
+            value_after_terminal: false,
+            ..Default::default()
+        })
+        .unwrap();
+        let best = without.evaluate(&One, &obs(&r, &humans)).unwrap();
+        assert_eq!(without.scores()[straight], -0.1);
+        assert_ne!(best, straight);
+        // Non-terminal actions are scored as before.
+        assert!((without.scores()[best] - with.scores()[best]).abs() < 1e-12);
     }
 }

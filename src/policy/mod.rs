@@ -20,15 +20,19 @@
 //! Model files ([`ValueModel`]) hold a network's weights with its metadata.
 
 pub mod actions;
+pub mod load;
 pub mod lookahead;
 pub mod model;
 pub mod nets;
+pub mod oracle;
 pub mod state;
 
 pub use actions::{Action, ActionSpace, ActionSpaceConfig, ActionSpaceError};
+pub use load::{load_policy, LoadPolicyError};
 pub use lookahead::{
-    best_action, Decision, Lookahead, LookaheadConfig, LookaheadConfigError, LookaheadPolicy,
-    SharedNet,
+    best_action, Decision, HumanPrediction, Lookahead, LookaheadConfig, LookaheadConfigError,
+    LookaheadPolicy, SharedNet,
 };
 pub use model::{ModelError, ModelMetadata, ValueModel, MODEL_FORMAT_VERSION};
+pub use oracle::{Oracle, OracleConfig};
 pub use state::{BatchBuilder, JointState, StateError, HUMAN_STATE_LEN, ROBOT_STATE_LEN};

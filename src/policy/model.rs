@@ -71,6 +71,11 @@ pub struct ModelMetadata {
     /// Free-form notes.
     #[serde(default)]
     pub notes: String,
+    /// The lookahead the network was trained with (γ, reward reading), which a policy built
+    /// from this file must use; `None` in files written before it was recorded: then the
+    /// preset's ([`ModelMetadata::lookahead_config`]).
+    #[serde(default)]
+    pub lookahead: Option<crate::policy::LookaheadConfig>,
 }
 
 impl ModelMetadata {
@@ -99,7 +104,16 @@ impl ModelMetadata {
             validation: None,
             created_unix,
             notes: String::new(),
+            lookahead: None,
         }
+    }
+
+    /// The lookahead a policy built from this file uses: the recorded one, or for older files
+    /// the default with the reward of the preset trained on.
+    pub fn lookahead_config(&self) -> crate::policy::LookaheadConfig {
+        self.lookahead.clone().unwrap_or_else(|| {
+            crate::policy::LookaheadConfig::for_sim(&crate::sim::SimConfig::preset(self.preset))
+        })
     }
 
     /// Reads the metadata of a model file without building the network (the file's structure

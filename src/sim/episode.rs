@@ -62,6 +62,9 @@ pub fn run_episode(
 ) -> Result<(EpisodeRecord, Option<Trajectory>), SimError> {
     let mut sim = Simulator::new();
     policy.reset();
+    policy
+        .begin_episode(world, cfg)
+        .map_err(|e| SimError::Policy(e.to_string()))?;
     let mut traj = keep_trajectory.then(|| Trajectory {
         robot: vec![world.robot.position],
         humans: vec![world.humans.iter().map(|h| h.state.position).collect()],
@@ -75,14 +78,20 @@ pub fn run_episode(
     let mut steps = 0;
     let mut ret = 0.0;
     let mut humans = Vec::with_capacity(world.humans.len());
+    let forecast = policy.wants_forecast();
+    let mut next_humans = Vec::new();
     loop {
         humans.clear();
         humans.extend(world.humans.iter().map(|h| h.state.observable()));
+        if forecast {
+            sim.forecast_humans(world, cfg, &mut next_humans);
+        }
         let obs = Observation {
             robot: &world.robot,
             humans: &humans,
             time: world.time,
             time_step: cfg.time_step,
+            next_humans: forecast.then_some(next_humans.as_slice()),
         };
         let action = policy
             .act(&obs)

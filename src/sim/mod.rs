@@ -29,7 +29,7 @@ pub use orca::{OrcaParams, OrcaSolver};
 pub use preset::{
     HumanMix, Preset, RewardConfig, RewardKind, ScenarioKind, SimConfig, SpeedDistribution,
 };
-pub use reward::step_reward;
+pub use reward::{is_collision, step_reward};
 pub use robot_policy::{Observation, OrcaRobot, PolicyError, RobotPolicy};
 pub use scenario::{case_seed, Phase};
 pub use social_force::SocialForceParams;

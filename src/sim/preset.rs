@@ -125,6 +125,11 @@ pub struct RewardConfig {
     pub discomfort_dist: f64,
     /// CrowdNav's discomfort factor (default: `0.5`; unused by `paper`).
     pub discomfort_factor: f64,
+    /// `paper` only: pay eq. 5's discomfort `−0.1 + d/2` per second, i.e. × Δt, as the code of
+    /// CrowdNav and SARL (whose formulation the paper says it follows) does (default: `false`:
+    /// per step, as printed; at Δt = 0.25 s one close step then costs as much as a collision).
+    #[serde(default)]
+    pub discomfort_time_scaled: bool,
 }
 
 /// Everything the simulator needs to build and step an episode.
@@ -187,6 +192,7 @@ impl SimConfig {
                     success_reward: 1.0,
                     discomfort_dist: 0.2,
                     discomfort_factor: 0.5,
+                    discomfort_time_scaled: false,
                 },
                 orca: OrcaParams::default(),
                 social_force: SocialForceParams::default(),
@@ -210,6 +216,7 @@ impl SimConfig {
                     success_reward: 1.0,
                     discomfort_dist: 0.2,
                     discomfort_factor: 0.5,
+                    discomfort_time_scaled: false,
                 },
                 orca: OrcaParams::default(),
                 social_force: SocialForceParams::default(),

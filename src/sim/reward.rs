@@ -5,11 +5,21 @@
 
 use super::preset::{RewardConfig, RewardKind};
 
+/// Whether a step with this smallest robot–human surface distance is a collision: `d ≤ 0`
+/// for `paper` (eq. 5 as printed, touching counts), `d < 0` for `crowdnav`.
+pub fn is_collision(cfg: &RewardConfig, min_distance: f64) -> bool {
+    match cfg.kind {
+        RewardKind::Paper => min_distance <= 0.0,
+        RewardKind::CrowdNav => min_distance < 0.0,
+    }
+}
+
 /// Reward of a step whose smallest robot–human surface distance during the step was
 /// `min_distance` (m; ≤ 0 means contact) and that ended with the robot at its goal or not.
 ///
 /// `paper` (eq. 5, in its printed order): `d ≤ 0` → `collision_penalty`;
-/// `d < discomfort_dist` → `−0.1 + d/2`; goal → `success_reward`; else 0.
+/// `d < discomfort_dist` → `−0.1 + d/2` (× Δt with `discomfort_time_scaled`); goal →
+/// `success_reward`; else 0.
 /// `crowdnav`: collision, then goal, then `(d − discomfort_dist)·factor·Δt`.
 pub fn step_reward(
     cfg: &RewardConfig,
@@ -22,7 +32,12 @@ pub fn step_reward(
             if min_distance <= 0.0 {
                 cfg.collision_penalty
             } else if min_distance < cfg.discomfort_dist {
-                -0.1 + min_distance / 2.0
+                let scale = if cfg.discomfort_time_scaled {
+                    time_step
+                } else {
+                    1.0
+                };
+                (-0.1 + min_distance / 2.0) * scale
             } else if reached_goal {
                 cfg.success_reward
             } else {
@@ -73,6 +88,19 @@ mod tests {
         assert!(step_reward(&c, just_below, false, 0.25) < 0.0);
         // Printed order of eq. 5: discomfort comes before the goal branch.
         assert!(step_reward(&c, 0.1, true, 0.25) < 0.0);
+    }
+
+    #[test]
+    fn time_scaled_reading_pays_discomfort_per_second_and_nothing_else_changes() {
+        let c = RewardConfig {
+            discomfort_time_scaled: true,
+            ..paper()
+        };
+        assert!((step_reward(&c, 0.1, false, 0.25) - (-0.05 * 0.25)).abs() < 1e-12);
+        assert!((step_reward(&c, 0.1, false, 0.5) - (-0.05 * 0.5)).abs() < 1e-12);
+        assert_eq!(step_reward(&c, 0.0, false, 0.25), -0.1);
+        assert_eq!(step_reward(&c, 0.5, true, 0.25), 1.0);
+        assert_eq!(step_reward(&c, 0.5, false, 0.25), 0.0);
     }
 
     #[test]

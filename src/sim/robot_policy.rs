@@ -18,6 +18,10 @@ pub struct Observation<'a> {
     pub time: f64,
     /// Decision period Δt, s.
     pub time_step: f64,
+    /// The humans' exact states one Δt ahead, in the order of `humans`, when the simulator
+    /// can tell (training: [`super::Simulator::forecast_humans`], CrowdNav's `query_env`);
+    /// `None` = unknown, as on a robot: a lookahead then predicts constant velocities.
+    pub next_humans: Option<&'a [ObservableState]>,
 }
 
 /// Why a policy could not produce an action.
@@ -41,6 +45,21 @@ pub trait RobotPolicy: Send {
     fn name(&self) -> String;
     /// Called at the start of every episode.
     fn reset(&mut self) {}
+    /// Called by the simulator's episode runner after [`RobotPolicy::reset`], with the world
+    /// as it starts: a reference planner that is allowed to know the humans' future (the
+    /// oracle) plans here; everything else ignores it.
+    fn begin_episode(
+        &mut self,
+        _world: &super::World,
+        _cfg: &super::SimConfig,
+    ) -> Result<(), PolicyError> {
+        Ok(())
+    }
+    /// Whether the policy needs [`Observation::next_humans`] (the simulator's forecast, which
+    /// only a simulation can give); episode runners fill it in when this says so.
+    fn wants_forecast(&self) -> bool {
+        false
+    }
     /// The velocity command (m/s, world frame) for this observation.
     fn act(&mut self, obs: &Observation<'_>) -> Result<Vec2, PolicyError>;
     /// Attention weight per human (in the order of the last observation's humans), when the

@@ -13,7 +13,7 @@ use super::agent::{AgentId, AgentState, Human, HumanPolicyKind, ObservableState}
 use super::events::StepEvent;
 use super::orca::{preferred_velocity, OrcaSolver};
 use super::preset::SimConfig;
-use super::reward::step_reward;
+use super::reward::{is_collision, step_reward};
 use super::social_force;
 use super::SimError;
 use crate::geometry::{heading_of, swept_min_distance, Vec2};
@@ -139,10 +139,7 @@ impl Simulator {
         let reached_goal = world.robot.goal_distance() < world.robot.radius;
         let timed_out = world.time >= cfg.time_limit - cfg.timeout_margin - 1e-9;
         let discomfort = min_distance < cfg.reward.discomfort_dist;
-        let collision = match cfg.reward.kind {
-            super::preset::RewardKind::Paper => min_distance <= 0.0,
-            super::preset::RewardKind::CrowdNav => min_distance < 0.0,
-        };
+        let collision = is_collision(&cfg.reward, min_distance);
         let mut reward = step_reward(&cfg.reward, min_distance, reached_goal, dt);
         let event = if cfg.timeout_margin > 0.0 && timed_out {
             // CrowdNav checks the clock before anything else and pays nothing for it.
@@ -166,6 +163,33 @@ impl Simulator {
             min_distance,
             quarantined,
         })
+    }
+
+    /// The humans' exact states one step ahead, written into `out` (observation order); returns
+    /// how many humans were quarantined. Humans choose their next velocity from the *current*
+    /// state (step 2 of the module docs), so this does not depend on the robot's next action
+    /// and [`Simulator::step`] will move them exactly there: what CrowdNav's `query_env`
+    /// lookahead gives a policy during training. `world` is not changed.
+    pub fn forecast_humans(
+        &mut self,
+        world: &World,
+        cfg: &SimConfig,
+        out: &mut Vec<ObservableState>,
+    ) -> usize {
+        let quarantined = self.human_velocities(world, cfg);
+        out.clear();
+        out.extend(
+            world
+                .humans
+                .iter()
+                .zip(&self.next_velocities)
+                .map(|(h, v)| ObservableState {
+                    position: h.state.position + v * cfg.time_step,
+                    velocity: *v,
+                    radius: h.state.radius,
+                }),
+        );
+        quarantined
     }
 
     /// Fills `next_velocities`; returns how many humans were quarantined.
@@ -335,5 +359,37 @@ mod tests {
             out.join("\n")
         };
         assert_eq!(trace(), trace());
+    }
+
+    #[test]
+    fn forecast_is_where_the_next_step_puts_the_humans_whatever_the_robot_does() {
+        for visible in [false, true] {
+            let cfg = SimConfig {
+                robot_visible: visible,
+                ..SimConfig::default()
+            };
+            let mut w =
+                crate::sim::scenario::generate(crate::sim::ScenarioKind::Circle, &cfg, 10, 1003);
+            let mut sim = Simulator::new();
+            let mut forecast = Vec::new();
+            for k in 0..40 {
+                let before = w.clone();
+                sim.forecast_humans(&w, &cfg, &mut forecast);
+                assert_eq!(w, before, "forecast changed the world");
+                // Two different robot actions: the humans end up in the same place.
+                let mut other = w.clone();
+                let turn = if k % 2 == 0 {
+                    vec2(1.0, 0.0)
+                } else {
+                    vec2(-0.5, 0.5)
+                };
+                sim.step(&mut other, &cfg, turn).unwrap();
+                sim.step(&mut w, &cfg, vec2(0.0, 1.0)).unwrap();
+                for ((f, h), o) in forecast.iter().zip(&w.humans).zip(&other.humans) {
+                    assert_eq!(*f, h.state.observable(), "step {k}, visible {visible}");
+                    assert_eq!(h.state.position, o.state.position);
+                }
+            }
+        }
     }
 }

@@ -2,6 +2,7 @@
 //! from YAML (`params/train_<model>.yaml`) and validated before anything runs.
 
 use crate::policy::nets::{NetConfig, NetKind};
+use crate::policy::{HumanPrediction, LookaheadConfig};
 use crate::sim::{Preset, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -28,6 +29,10 @@ pub struct ImitationConfig {
     pub learning_rate: f64,
     /// The demonstrator's ORCA safety space, m (default: `0.15`).
     pub safety_space: f64,
+    /// Start from this model file's weights instead of fitting them: the demonstrations are
+    /// still collected (they fill the replay memory as in a full run), the epochs are skipped
+    /// (default: none). For RL probes from one imitation model.
+    pub from_model: Option<PathBuf>,
 }
 
 impl Default for ImitationConfig {
@@ -37,6 +42,7 @@ impl Default for ImitationConfig {
             epochs: 50,
             learning_rate: 0.01,
             safety_space: 0.15,
+            from_model: None,
         }
     }
 }
@@ -66,6 +72,54 @@ pub struct RlConfig {
     /// Sample episode k+1 on one core while the learner optimises on the other, with the
     /// weights of one episode earlier (default: `true`; `false` = strictly sequential).
     pub pipeline: bool,
+    /// Store timed-out (truncated) episodes too, the last step's target bootstrapped with
+    /// `V_target(s_T)` of the state it left the robot in (default: `false`: discarded, as
+    /// CrowdNav does; the paper is silent).
+    pub store_timeouts: bool,
+    /// How the sampling lookahead predicts the humans' next states (default:
+    /// `constant_velocity`, as at test time and on a robot).
+    pub lookahead_humans: HumanPrediction,
+    /// The lookahead adds γ̄·V(s') after a predicted collision or goal too (default: `true`,
+    /// CrowdNav's `predict`); see [`LookaheadConfig::value_after_terminal`].
+    pub lookahead_value_after_terminal: bool,
+}
+
+/// Overrides of the preset's simulation for the training episodes (demonstrations and RL
+/// sampling). Validation and testing always run the preset as it is, so every validation and
+/// test figure stays comparable; a reward reading is also kept for the lookahead of the
+/// trained model (it is part of what the policy maximises, and goes into the model file).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainSimConfig {
+    /// Episode time limit, s (default: the preset's, `30` for `paper`).
+    pub time_limit: Option<f64>,
+    /// Eq. 5's discomfort per second (× Δt) instead of per step (default: the preset's,
+    /// `false`: per step, as printed).
+    pub discomfort_time_scaled: Option<bool>,
+    /// Whether the humans react to the robot (default: the preset's, `false`).
+    pub robot_visible: Option<bool>,
+    /// Social Force speed cap as a multiple of v_pref (default: the preset's, `1.3`).
+    pub social_force_max_speed_factor: Option<f64>,
+}
+
+impl TrainSimConfig {
+    /// `base` with these overrides applied.
+    pub fn apply(&self, base: &SimConfig) -> SimConfig {
+        let mut sim = base.clone();
+        if let Some(t) = self.time_limit {
+            sim.time_limit = t;
+        }
+        if let Some(b) = self.discomfort_time_scaled {
+            sim.reward.discomfort_time_scaled = b;
+        }
+        if let Some(v) = self.robot_visible {
+            sim.robot_visible = v;
+        }
+        if let Some(f) = self.social_force_max_speed_factor {
+            sim.social_force.max_speed_factor = f;
+        }
+        sim
+    }
 }
 
 impl Default for RlConfig {
@@ -81,6 +135,9 @@ impl Default for RlConfig {
             validation_interval: 1000,
             validation_cases: 100,
             pipeline: true,
+            store_timeouts: false,
+            lookahead_humans: HumanPrediction::ConstantVelocity,
+            lookahead_value_after_terminal: true,
         }
     }
 }
@@ -103,6 +160,8 @@ pub struct TrainConfig {
     pub humans: usize,
     /// Simulator preset (default: `paper`).
     pub preset: Preset,
+    /// Overrides of the preset for the training episodes (default: none).
+    pub train_sim: TrainSimConfig,
     /// Seed of everything (default: `0`).
     pub seed: u64,
     /// Discount γ of `γ^{Δt·v_pref}` (default: `0.9`).
@@ -133,6 +192,7 @@ impl Default for TrainConfig {
             scenario: ScenarioKind::Circle,
             humans: 10,
             preset: Preset::Paper,
+            train_sim: TrainSimConfig::default(),
             seed: 0,
             gamma: 0.9,
             batch_size: 100,
@@ -200,9 +260,25 @@ impl TrainConfig {
             .unwrap_or_else(|| NetConfig::default_for(self.model))
     }
 
-    /// The simulator configuration of the preset.
+    /// The simulator configuration of the preset: validation (and testing) run this.
     pub fn sim_config(&self) -> SimConfig {
         SimConfig::preset(self.preset)
+    }
+
+    /// The simulator configuration of the training episodes: the preset with `train_sim`.
+    pub fn train_sim_config(&self) -> SimConfig {
+        self.train_sim.apply(&self.sim_config())
+    }
+
+    /// The lookahead the model is trained with (it goes into the model file): γ, the reward
+    /// reading of the training episodes, and `rl.lookahead_humans`.
+    pub fn lookahead_config(&self) -> LookaheadConfig {
+        LookaheadConfig {
+            gamma: self.gamma,
+            humans: self.rl.lookahead_humans,
+            value_after_terminal: self.rl.lookahead_value_after_terminal,
+            ..LookaheadConfig::for_sim(&self.train_sim_config())
+        }
     }
 
     /// The run directory `<output_dir>/<name>`.
@@ -288,6 +364,24 @@ impl TrainConfig {
             "> 0",
         )?;
         check("humans", self.humans as f64, self.humans <= 200, "<= 200")?;
+        if let Some(t) = self.train_sim.time_limit {
+            check("train_sim.time_limit", t, t.is_finite() && t > 0.0, "> 0")?;
+        }
+        if let Some(f) = self.train_sim.social_force_max_speed_factor {
+            check(
+                "train_sim.social_force_max_speed_factor",
+                f,
+                f.is_finite() && f >= 1.0,
+                ">= 1",
+            )?;
+        }
+        self.train_sim_config()
+            .validate()
+            .map_err(|_| ConfigError::OutOfRange {
+                name: "train_sim",
+                value: 0.0,
+                rule: "the overridden simulation must validate",
+            })?;
         if self.net.as_ref().is_some_and(|n| n.kind() != self.model) {
             return Err(ConfigError::OutOfRange {
                 name: "net",
@@ -322,7 +416,41 @@ mod tests {
         assert_eq!(c.gamma, 0.9);
         assert_eq!(c.memory_capacity, 100_000);
         assert_eq!(c.rl.target_update_interval, 50);
+        assert!(!c.rl.store_timeouts);
+        assert_eq!(c.rl.lookahead_humans, HumanPrediction::ConstantVelocity);
+        assert_eq!(c.train_sim_config(), c.sim_config());
+        assert_eq!(c.lookahead_config(), LookaheadConfig::default());
         assert!(c.validate().is_ok());
+    }
+
+    #[test]
+    fn train_sim_overrides_reach_training_only() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.yaml");
+        std::fs::write(
+            &p,
+            "train_sim:\n  time_limit: 60\n  discomfort_time_scaled: true\n  robot_visible: true\n  social_force_max_speed_factor: 1.0\nrl:\n  store_timeouts: true\n  lookahead_humans: simulator\n",
+        )
+        .unwrap();
+        let c = TrainConfig::from_yaml_file(&p).unwrap();
+        let train = c.train_sim_config();
+        assert_eq!(train.time_limit, 60.0);
+        assert!(train.reward.discomfort_time_scaled && train.robot_visible);
+        assert_eq!(train.social_force.max_speed_factor, 1.0);
+        // Validation keeps the preset; the model's lookahead keeps the training reward.
+        assert_eq!(c.sim_config(), SimConfig::preset(Preset::Paper));
+        assert!(c.lookahead_config().reward.discomfort_time_scaled);
+        assert!(c.rl.store_timeouts);
+        assert_eq!(c.rl.lookahead_humans, HumanPrediction::Simulator);
+        for bad in [
+            "train_sim:\n  time_limit: -1\n",
+            "train_sim:\n  social_force_max_speed_factor: 0.5\n",
+            "train_sim:\n  time_limitt: 5\n",
+            "rl:\n  lookahead_humans: psychic\n",
+        ] {
+            std::fs::write(&p, bad).unwrap();
+            assert!(TrainConfig::from_yaml_file(&p).is_err(), "{bad}");
+        }
     }
 
     #[test]

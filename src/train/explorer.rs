@@ -12,6 +12,8 @@ use tch::Tensor;
 pub struct SampledEpisode {
     /// Agent-centric joint states, one per decision.
     pub states: Vec<JointState>,
+    /// The joint state after the last step (what a truncated episode's target bootstraps on).
+    pub final_state: JointState,
     /// Rewards, one per step.
     pub rewards: Vec<f32>,
     /// How it ended.
@@ -22,18 +24,22 @@ pub struct SampledEpisode {
     pub discounted_return: f64,
 }
 
-/// Runs `policy` in `world` to the end, keeping states and rewards.
+/// Runs `policy` in `world` to the end, keeping states and rewards. When the policy
+/// [wants a forecast](RobotPolicy::wants_forecast), every observation carries the humans'
+/// exact next states ([`Simulator::forecast_humans`]).
 pub fn sample_episode(
     world: &mut World,
     cfg: &SimConfig,
     policy: &mut dyn RobotPolicy,
     gamma: f64,
 ) -> Result<SampledEpisode, String> {
+    let forecast = policy.wants_forecast();
     let mut sim = Simulator::new();
     policy.reset();
     let mut states = Vec::new();
     let mut rewards = Vec::new();
     let mut humans = Vec::with_capacity(world.humans.len());
+    let mut next_humans = Vec::with_capacity(world.humans.len());
     let discount = gamma.powf(cfg.time_step * world.robot.v_pref);
     let mut ret = 0.0;
     let mut w = 1.0;
@@ -41,11 +47,15 @@ pub fn sample_episode(
         humans.clear();
         humans.extend(world.humans.iter().map(|h| h.state.observable()));
         states.push(JointState::new(&world.robot, &humans).map_err(|e| e.to_string())?);
+        if forecast {
+            sim.forecast_humans(world, cfg, &mut next_humans);
+        }
         let obs = Observation {
             robot: &world.robot,
             humans: &humans,
             time: world.time,
             time_step: cfg.time_step,
+            next_humans: forecast.then_some(next_humans.as_slice()),
         };
         let action = policy.act(&obs).map_err(|e| e.to_string())?;
         let r = sim.step(world, cfg, action).map_err(|e| e.to_string())?;
@@ -53,8 +63,12 @@ pub fn sample_episode(
         ret += w * r.reward;
         w *= discount;
         if let Some(outcome) = r.event.outcome() {
+            humans.clear();
+            humans.extend(world.humans.iter().map(|h| h.state.observable()));
+            let final_state = JointState::new(&world.robot, &humans).map_err(|e| e.to_string())?;
             return Ok(SampledEpisode {
                 states,
+                final_state,
                 rewards,
                 outcome,
                 time: world.time,
@@ -76,19 +90,25 @@ pub fn return_targets(rewards: &[f32], discount: f64) -> Vec<f32> {
     out
 }
 
-/// TD targets: `v_i = r_i + γ̄·V_target(s_{i+1})`, and `v_last = r_last` (the episode ended in
-/// a terminal state: only success and collision episodes are stored).
+/// TD targets: `v_i = r_i + γ̄·V_target(s_{i+1})`. The last step of a terminal episode
+/// (success, collision) has `v_last = r_last`; a truncated one (timeout: the robot could have
+/// gone on) bootstraps `v_last = r_last + γ̄·V_target(s_T)` on the final state.
 pub fn td_targets(episode: &SampledEpisode, target: &dyn ValueNet, discount: f64) -> Vec<f32> {
     let n = episode.states.len();
     let mut out: Vec<f32> = episode.rewards.clone();
-    if n > 1 {
-        let next = JointState::to_batch(&episode.states[1..]);
+    let truncated = !episode.outcome.is_terminal();
+    let mut next: Vec<JointState> = episode.states.iter().skip(1).cloned().collect();
+    if truncated {
+        next.push(episode.final_state.clone());
+    }
+    if !next.is_empty() {
+        let batch = JointState::to_batch(&next);
         let values: Vec<f32> = tch::no_grad(|| {
-            let v: Tensor = target.forward(&next);
+            let v: Tensor = target.forward(&batch);
             Vec::try_from(v.reshape([-1])).unwrap_or_default()
         });
-        for (i, v) in values.iter().enumerate().take(n - 1) {
-            out[i] += (discount as f32) * v;
+        for (o, v) in out.iter_mut().zip(values.iter()).take(n) {
+            *o += (discount as f32) * v;
         }
     }
     out
@@ -97,6 +117,61 @@ pub fn td_targets(episode: &SampledEpisode, target: &dyn ValueNet, discount: f64
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use crate::policy::nets::{NetKind, StateBatch};
+    use crate::sim::AgentState;
+
+    /// V = d_g of the state's robot.
+    struct GoalDistance;
+
+    impl ValueNet for GoalDistance {
+        fn kind(&self) -> NetKind {
+            NetKind::CamRl
+        }
+        fn forward(&self, batch: &StateBatch) -> Tensor {
+            batch.robot.select(1, 0).shallow_clone()
+        }
+    }
+
+    fn state_at(y: f64) -> JointState {
+        let robot = AgentState {
+            position: crate::geometry::Vec2::new(0.0, y),
+            velocity: crate::geometry::Vec2::zeros(),
+            radius: 0.3,
+            goal: crate::geometry::Vec2::new(0.0, 10.0),
+            v_pref: 1.0,
+            heading: 0.0,
+        };
+        JointState::new(&robot, &[]).unwrap()
+    }
+
+    fn episode(outcome: Outcome) -> SampledEpisode {
+        SampledEpisode {
+            states: vec![state_at(0.0), state_at(1.0), state_at(2.0)],
+            final_state: state_at(3.0),
+            rewards: vec![0.0, -0.05, 0.0],
+            outcome,
+            time: 0.75,
+            discounted_return: 0.0,
+        }
+    }
+
+    #[test]
+    fn terminal_episodes_end_on_the_reward_and_truncated_ones_bootstrap() {
+        let g = 0.5f32;
+        for outcome in [Outcome::Success, Outcome::Collision, Outcome::Timeout] {
+            let t = td_targets(&episode(outcome), &GoalDistance, f64::from(g));
+            assert_eq!(t.len(), 3);
+            assert!((t[0] - g * 9.0).abs() < 1e-6, "{outcome:?} {t:?}");
+            assert!((t[1] - (-0.05 + g * 8.0)).abs() < 1e-6);
+            let last = if outcome == Outcome::Timeout {
+                g * 7.0
+            } else {
+                0.0
+            };
+            assert!((t[2] - last).abs() < 1e-6, "{outcome:?} {t:?}");
+        }
+    }
 
     #[test]
     fn return_targets_discount_backwards() {

@@ -29,7 +29,7 @@ pub fn collect_demonstrations(
     threads: usize,
     progress: &indicatif::ProgressBar,
 ) -> Result<DemoStats, String> {
-    let sim = cfg.sim_config();
+    let sim = cfg.train_sim_config();
     let n = cfg.imitation.episodes;
     let params = OrcaParams {
         safety_space: cfg.imitation.safety_space,

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 /// One row of `log.csv`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LogRow {
-    /// `il_epoch`, `rl` or `val`.
+    /// `il_epoch`, `rl`, `val` or `val_forecast` (validation with the simulator's forecast).
     pub phase: String,
     /// Epoch (imitation) or RL episode index.
     pub episode: usize,

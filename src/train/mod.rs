@@ -13,7 +13,9 @@ mod replay;
 mod schedule;
 mod trainer;
 
-pub use config::{ConfigError, ImitationConfig, OptimizerKind, RlConfig, TrainConfig};
+pub use config::{
+    ConfigError, ImitationConfig, OptimizerKind, RlConfig, TrainConfig, TrainSimConfig,
+};
 pub use explorer::{return_targets, sample_episode, td_targets, SampledEpisode};
 pub use log::{read_log, LogRow};
 pub use optimizer::Optimizer;

@@ -2,12 +2,18 @@
 //!
 //! Phases, in order:
 //! 1. **set-up**: seeds, networks, replay memory; or everything restored from a checkpoint;
-//! 2. **imitation**: ORCA demonstrations → (state, return) pairs → `epochs` passes of MSE;
+//! 2. **imitation**: ORCA demonstrations → (state, return) pairs → `epochs` passes of MSE (or
+//!    the weights of `imitation.from_model`);
 //! 3. **RL**, per episode: *collect* one ε-greedy episode; *store* its transitions with TD
-//!    targets from the target network (success and collision episodes only); *update* with
+//!    targets from the target network (success and collision episodes; timeouts too with
+//!    `rl.store_timeouts`, bootstrapped on their final state); *update* with
 //!    `batches_per_episode` mini-batches; *sync* the target network every
 //!    `target_update_interval`; *log*; *eval* on the validation cases every
 //!    `validation_interval`; checkpoint every `checkpoint_interval`.
+//!
+//! Training episodes run the preset with `train_sim`'s overrides; validation runs the preset
+//! as it is (the test definition), with the lookahead the model is trained and deployed with
+//! ([`TrainConfig::lookahead_config`], recorded in the model file).
 //!
 //! With `rl.pipeline`, collection of episode k runs on a second core while the learner does
 //! episode k−1's update; the sampler then acts with weights one update old. Everything random
@@ -23,7 +29,7 @@ use super::optimizer::Optimizer;
 use super::replay::ReplayMemory;
 use super::schedule::{derive_seed, epsilon};
 use super::TrainError;
-use crate::policy::lookahead::{LookaheadConfig, LookaheadPolicy};
+use crate::policy::lookahead::{HumanPrediction, LookaheadConfig, LookaheadPolicy};
 use crate::policy::{ModelMetadata, ValueModel};
 use crate::sim::{case_seed, run_episode, scenario, Metrics, Outcome, Phase, SimConfig};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -75,7 +81,9 @@ pub struct TrainSummary {
 pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, TrainError> {
     cfg.validate()
         .map_err(|e| TrainError::Config(e.to_string()))?;
-    let sim = cfg.sim_config();
+    // Training episodes run `sim` (the preset with `train_sim`), validation the preset.
+    let sim = cfg.train_sim_config();
+    let val_sim = cfg.sim_config();
     let run_dir = cfg.run_dir();
     std::fs::create_dir_all(&run_dir).map_err(|e| TrainError::Io {
         path: run_dir.display().to_string(),
@@ -94,9 +102,11 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
     meta.training = serde_json::to_value(cfg).unwrap_or(serde_json::Value::Null);
     meta.git_commit = opts.git_commit.clone();
     meta.il_episodes = cfg.imitation.episodes as u64;
+    let look = cfg.lookahead_config();
+    meta.lookahead = Some(look.clone());
 
     // 1. Set-up, or restore.
-    let (model, mut target, mut memory, mut progress, opt_state) = if opts.resume {
+    let (mut model, mut target, mut memory, mut progress, opt_state) = if opts.resume {
         let r = checkpoint::load(&run_dir)?.ok_or_else(|| TrainError::Checkpoint {
             path: checkpoint::checkpoint_dir(&run_dir).display().to_string(),
             reason: "no checkpoint to resume from".into(),
@@ -147,11 +157,6 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             })?;
     }
 
-    let look = LookaheadConfig {
-        gamma: cfg.gamma,
-        ..LookaheadConfig::for_sim(&sim)
-    };
-
     // 2. Imitation.
     let mut summary_demos = None;
     let mut imitation_loss = None;
@@ -167,9 +172,19 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             stats.successes,
             stats.transitions
         );
-        let bar = progress_bar(opts.progress, cfg.imitation.epochs, "IL");
+        let epochs = if let Some(path) = &cfg.imitation.from_model {
+            start_from_model(&mut model, path)?;
+            log::info!(
+                "imitation weights from {} (epochs skipped; the demonstrations fill the memory)",
+                path.display()
+            );
+            0
+        } else {
+            cfg.imitation.epochs
+        };
+        let bar = progress_bar(opts.progress, epochs, "IL");
         let mut first_last = (f64::NAN, f64::NAN);
-        for epoch in 0..cfg.imitation.epochs {
+        for epoch in 0..epochs {
             let loss = imitation_epoch(cfg, &model, &mut optimizer, &memory, epoch);
             if epoch == 0 {
                 first_last.0 = loss;
@@ -191,18 +206,27 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             bar.inc(1);
         }
         bar.finish_and_clear();
-        log::info!(
-            "imitation loss: epoch 0 {:.5} → epoch {} {:.5}",
-            first_last.0,
-            cfg.imitation.epochs.saturating_sub(1),
-            first_last.1
-        );
+        if epochs > 0 {
+            log::info!(
+                "imitation loss: epoch 0 {:.5} → epoch {} {:.5}",
+                first_last.0,
+                epochs - 1,
+                first_last.1
+            );
+        }
         target
             .copy_weights_from(&model)
             .map_err(|e| TrainError::Model(e.to_string()))?;
         // The imitation model is validated (RL episode 0) and kept: the baseline RL must beat.
         if cfg.rl.validation_cases > 0 {
-            let m = validate(cfg, &sim, &look, &model)?;
+            let m = validate_both(
+                cfg,
+                &val_sim,
+                &look,
+                &model,
+                &mut csv,
+                (progress.rl_episodes_done, elapsed(&started)),
+            )?;
             record_validation(&mut csv, &mut progress, &m, elapsed(&started))?;
             save_best(
                 &model,
@@ -233,6 +257,7 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
     bar.set_position(progress.rl_episodes_done as u64);
     let mut last_validation = None;
     let mut recent: std::collections::VecDeque<Outcome> = std::collections::VecDeque::new();
+    let mut window = (Instant::now(), progress.rl_episodes_done);
     while progress.rl_episodes_done < end {
         let k = progress.rl_episodes_done;
         let eps = epsilon(
@@ -273,8 +298,8 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             (ep, f64::NAN)
         };
         let episode: SampledEpisode = episode.map_err(TrainError::Episode)?;
-        // store
-        if episode.outcome.is_terminal() {
+        // store (timeouts only with `store_timeouts`: their last target bootstraps)
+        if episode.outcome.is_terminal() || cfg.rl.store_timeouts {
             let targets = td_targets(&episode, target.net(), discount);
             memory.push(&episode.states, &targets);
         }
@@ -315,17 +340,31 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             recent.iter().filter(|o| **o == Outcome::Success).count() as f64 / recent.len() as f64;
         bar.set_message(format!("ε {eps:.2} SR(100) {sr:.2} loss {loss:.4}"));
         if progress.rl_episodes_done % 50 == 0 {
+            let per_s = (progress.rl_episodes_done - window.1) as f64
+                / window.0.elapsed().as_secs_f64().max(1e-9);
+            let left = (end - progress.rl_episodes_done) as f64 / per_s.max(1e-9);
             log::info!(
-                "RL episode {}: ε {eps:.2}, success rate of the last 100 {sr:.2}, loss {loss:.5}",
-                progress.rl_episodes_done
+                "RL episode {}: ε {eps:.2}, success rate of the last 100 {sr:.2}, loss {loss:.5}, \
+                 {:.1} episodes/min, {:.0} min to episode {end}",
+                progress.rl_episodes_done,
+                per_s * 60.0,
+                left / 60.0
             );
+            window = (Instant::now(), progress.rl_episodes_done);
         }
         bar.inc(1);
         // eval
         if progress.rl_episodes_done % cfg.rl.validation_interval == 0
             || progress.rl_episodes_done == cfg.rl.episodes
         {
-            let m = validate(cfg, &sim, &look, &model)?;
+            let m = validate_both(
+                cfg,
+                &val_sim,
+                &look,
+                &model,
+                &mut csv,
+                (progress.rl_episodes_done, elapsed(&started)),
+            )?;
             if record_validation(&mut csv, &mut progress, &m, elapsed(&started))? {
                 save_best(&model, &meta, &progress, &run_dir.join("best.safetensors"))?;
             }
@@ -362,6 +401,24 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
         rl_episodes_done: progress.rl_episodes_done,
         last_validation,
     })
+}
+
+/// Loads the weights of the model file at `path` into `model` (same architecture and
+/// dimensions, or an error).
+fn start_from_model(model: &mut ValueModel, path: &std::path::Path) -> Result<(), TrainError> {
+    let (loaded, meta) = ValueModel::load(path)
+        .map_err(|e| TrainError::Model(format!("imitation.from_model: {e}")))?;
+    if &meta.net_config != model.config() {
+        return Err(TrainError::Config(format!(
+            "imitation.from_model: {} holds {:?}, the configuration asks for {:?}",
+            path.display(),
+            meta.net_config,
+            model.config()
+        )));
+    }
+    model
+        .copy_weights_from(&loaded)
+        .map_err(|e| TrainError::Model(e.to_string()))
 }
 
 /// Logs a validation of the model after `progress.rl_episodes_done` RL episodes; returns
@@ -480,6 +537,44 @@ fn sgd_step(
     loss.backward();
     opt.step();
     loss.double_value(&[])
+}
+
+/// The validation that counts (humans at constant velocity, as deployed: it picks
+/// `best.safetensors`), returned; and when the model trains with the simulator's forecast, the
+/// same cases with it too (CrowdNav's test protocol), logged as `val_forecast`.
+fn validate_both(
+    cfg: &TrainConfig,
+    sim: &SimConfig,
+    look: &LookaheadConfig,
+    model: &ValueModel,
+    csv: &mut CsvLog,
+    (episode, elapsed_s): (usize, f64),
+) -> Result<Metrics, TrainError> {
+    if look.humans == HumanPrediction::Simulator {
+        let m = validate(cfg, sim, look, model)?;
+        log::info!(
+            "validation with the simulator's forecast: SR {:.2} CR {:.2} TO {:.2}",
+            m.success_rate,
+            m.collision_rate,
+            m.timeout_rate
+        );
+        csv.write(&LogRow {
+            phase: "val_forecast".into(),
+            episode,
+            success: Some(m.success_rate),
+            collision: Some(m.collision_rate),
+            timeout: Some(m.timeout_rate),
+            reward: Some(m.mean_return),
+            mean_time: m.mean_time,
+            elapsed_s,
+            ..Default::default()
+        })?;
+    }
+    let deployed = LookaheadConfig {
+        humans: HumanPrediction::ConstantVelocity,
+        ..look.clone()
+    };
+    validate(cfg, sim, &deployed, model)
 }
 
 /// Greedy episodes on the validation cases (seeds 0..n).

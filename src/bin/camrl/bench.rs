@@ -109,6 +109,7 @@ fn sim_steps_per_second(n: usize, budget: Duration) -> Result<f64> {
                 humans: &humans,
                 time: world.time,
                 time_step: cfg.time_step,
+                next_humans: None,
             };
             let action = robot.act(&obs)?;
             let r = sim.step(&mut world, &cfg, action)?;
@@ -141,6 +142,7 @@ fn decision_latency(
         humans: &humans,
         time: 0.0,
         time_step: cfg.time_step,
+        next_humans: None,
     };
     for _ in 0..5 {
         policy.act(&obs)?;

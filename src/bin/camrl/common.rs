@@ -1,7 +1,8 @@
 //! Arguments shared by several subcommands, and building a policy by name.
 
 use anyhow::{bail, Context, Result};
-use camrl::policy::{LookaheadConfig, LookaheadPolicy, ValueModel};
+use camrl::nav::{Deployed, NavConfig};
+use camrl::policy::{load_policy, HumanPrediction, Oracle, OracleConfig};
 use camrl::sim::{OrcaParams, OrcaRobot, Preset, RobotPolicy, ScenarioKind, SimConfig};
 use clap::Args;
 use std::path::PathBuf;
@@ -32,10 +33,15 @@ impl WorldArgs {
     }
 }
 
+/// The learned policies, each read from a model file.
+pub const LEARNED_POLICIES: [&str; 4] = ["cam_rl", "sarl", "lstm_rl", "cadrl"];
+
 /// Which policy drives the robot.
 #[derive(Args, Debug, Clone)]
 pub struct PolicyArgs {
-    /// Policy: `orca` or a learned one (`cam_rl`, `sarl`, `lstm_rl`, `cadrl`) with `--model`.
+    /// Policy: `orca`, `oracle` (plans through the humans' known future: a reference, valid
+    /// only with an invisible robot) or a learned one (`cam_rl`, `sarl`, `lstm_rl`, `cadrl`)
+    /// with `--model`.
     #[arg(long, default_value = "orca")]
     pub policy: String,
     /// Model file (safetensors) of a learned policy.
@@ -44,11 +50,36 @@ pub struct PolicyArgs {
     /// ORCA robot's safety space, m.
     #[arg(long, default_value_t = 0.0)]
     pub safety_space: f64,
+    /// The robot as deployed: pass the policy's commands through camrl_nav's speed cap and
+    /// acceleration limit, read from this node parameter file (e.g. `params/camrl_nav.yaml`).
+    #[arg(long, value_name = "FILE")]
+    pub nav_params: Option<PathBuf>,
+    /// Learned policies: the lookahead sees the simulator's exact next human states
+    /// (CrowdNav's `query_env = true`, which its tests use; a robot cannot: default off).
+    #[arg(long)]
+    pub forecast: bool,
+    /// Learned policies: score an action whose predicted step ends the episode (collision,
+    /// goal) by its reward alone, without γ̄·V of the state after it (overrides the model's).
+    #[arg(long)]
+    pub no_value_after_terminal: bool,
 }
 
 impl PolicyArgs {
     /// Builds one instance of the policy (call once per worker thread).
     pub fn build(&self, cfg: &SimConfig) -> Result<Box<dyn RobotPolicy>> {
+        let policy = self.build_raw(cfg)?;
+        match &self.nav_params {
+            None => Ok(policy),
+            Some(path) => {
+                let nav = nav_config_from_params_file(path)?;
+                Ok(Box::new(Deployed::new(policy, &nav).with_context(
+                    || format!("the navigator limits of {}", path.display()),
+                )?))
+            }
+        }
+    }
+
+    fn build_raw(&self, cfg: &SimConfig) -> Result<Box<dyn RobotPolicy>> {
         match self.policy.as_str() {
             "orca" => {
                 let params = OrcaParams {
@@ -57,12 +88,19 @@ impl PolicyArgs {
                 };
                 Ok(Box::new(OrcaRobot::new(params)))
             }
-            "cam_rl" | "sarl" | "lstm_rl" | "cadrl" => {
+            "oracle" => Ok(Box::new(Oracle::new(OracleConfig::default()))),
+            p if LEARNED_POLICIES.contains(&p) => {
                 let Some(path) = &self.model else {
                     bail!("policy `{}` needs --model FILE (a trained model, e.g. models/cam_rl.safetensors)", self.policy)
                 };
-                let (model, meta) = ValueModel::load(path)
-                    .with_context(|| format!("loading {}", path.display()))?;
+                let (mut policy, meta) =
+                    load_policy(path).with_context(|| format!("loading {}", path.display()))?;
+                if self.forecast {
+                    policy.set_human_prediction(HumanPrediction::Simulator);
+                }
+                if self.no_value_after_terminal {
+                    policy.set_value_after_terminal(false);
+                }
                 let kind = serde_json::to_value(meta.architecture)?
                     .as_str()
                     .unwrap_or_default()
@@ -74,17 +112,46 @@ impl PolicyArgs {
                         self.policy
                     );
                 }
-                let policy = LookaheadPolicy::new(Box::new(model), &LookaheadConfig::for_sim(cfg))?;
                 Ok(Box::new(policy))
             }
             other => {
-                bail!("unknown policy `{other}` (expected orca, cam_rl, sarl, lstm_rl or cadrl)")
+                bail!("unknown policy `{other}` (expected orca, oracle, cam_rl, sarl, lstm_rl or cadrl)")
             }
         }
     }
 
-    /// The name used in tables and file names.
+    /// The name used in tables and file names (`_forecast` added with `--forecast`,
+    /// `_deployed` with `--nav-params`).
     pub fn display_name(&self) -> String {
-        self.policy.clone()
+        let mut name = self.policy.clone();
+        if self.forecast && LEARNED_POLICIES.contains(&self.policy.as_str()) {
+            name.push_str("_forecast");
+        }
+        if self.nav_params.is_some() {
+            name.push_str("_deployed");
+        }
+        name
     }
+}
+
+/// camrl_nav's navigation configuration from a node parameter file, as the node reads it
+/// (defaults < the file's `/**` and `camrl_nav` sections).
+#[cfg(feature = "ros")]
+pub fn nav_config_from_params_file(path: &std::path::Path) -> Result<NavConfig> {
+    use camrl::ros::nav_params::{NavNodeConfig, NAV_PARAMS};
+    use camrl::ros::ParamSet;
+    let fqn = format!("/{}", camrl::ros::nodes::nav_node::NODE_NAME);
+    let set = ParamSet::load(NAV_PARAMS, &fqn, &[path.to_path_buf()], &[])
+        .with_context(|| format!("reading {}", path.display()))?;
+    let cfg = NavNodeConfig::try_from(&set).with_context(|| format!("{}", path.display()))?;
+    Ok(cfg.nav)
+}
+
+/// Without the `ros` feature there is no parameter-file reader.
+#[cfg(not(feature = "ros"))]
+pub fn nav_config_from_params_file(path: &std::path::Path) -> Result<NavConfig> {
+    bail!(
+        "--nav-params {} needs camrl built with the `ros` feature",
+        path.display()
+    )
 }

@@ -10,7 +10,7 @@ use camrl::bag::{
     ReplayConfig, ReplaySummary, METADATA_FILE,
 };
 use camrl::nav::{NavConfig, Navigator, TickAction};
-use camrl::policy::ValueModel;
+use camrl::policy::ModelMetadata;
 use camrl::sim::{case_seed, scenario, Phase, Preset, SimConfig};
 use clap::Args;
 use std::io::Write;
@@ -195,8 +195,7 @@ fn parse_clock(s: &str) -> Result<ReplayClock, String> {
 
 /// The architecture name of a model file.
 fn model_architecture(path: &Path) -> Result<String> {
-    let (_, meta) =
-        ValueModel::load(path).with_context(|| format!("loading {}", path.display()))?;
+    let meta = ModelMetadata::read(path).with_context(|| format!("reading {}", path.display()))?;
     Ok(serde_json::to_value(meta.architecture)?
         .as_str()
         .unwrap_or_default()
@@ -277,6 +276,9 @@ pub fn run_replay(a: ReplayArgs) -> Result<()> {
         policy: policy_name,
         model: a.model.clone(),
         safety_space: a.safety_space,
+        nav_params: None,
+        forecast: false,
+        no_value_after_terminal: false,
     };
     let sim_cfg = SimConfig::preset(preset);
     let policy = policy_args.build(&sim_cfg)?;

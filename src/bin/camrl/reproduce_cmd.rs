@@ -1,6 +1,7 @@
 //! `camrl reproduce --models DIR`: the paper's evaluation matrix, tables and Fig. 5 plots.
 //!
-//! 1. methods: `orca` always, and `cadrl`, `lstm_rl`, `sarl`, `cam_rl` where
+//! 1. methods: `orca` always, the `oracle` reference (robot invisible only: it plans through
+//!    the humans' known future, "what any policy could achieve here"), and `cadrl`, `lstm_rl`, `sarl`, `cam_rl` where
 //!    `DIR/<name>.safetensors` exists (a missing one is skipped with a loud warning); every
 //!    policy is built once up front so that a broken model file fails before any evaluation;
 //! 2. worlds: Table 3 = circle and square crossing with 10 humans (the models were trained on
@@ -47,6 +48,14 @@ pub struct ReproduceArgs {
     /// Humans react to the robot (default: the robot is invisible to them).
     #[arg(long)]
     visible: bool,
+    /// Add CAM-RL-as-deployed rows: its commands through camrl_nav's speed and acceleration
+    /// limits from this node parameter file (e.g. `params/camrl_nav.yaml`).
+    #[arg(long, value_name = "FILE")]
+    nav_params: Option<PathBuf>,
+    /// Add rows of every learned method with the simulator's forecast in its lookahead
+    /// (CrowdNav's `query_env = true`, the test protocol of the paper's code base).
+    #[arg(long)]
+    forecast: bool,
     /// Safety space of the ORCA baseline robot, m.
     #[arg(long, default_value_t = 0.0)]
     orca_safety_space: f64,
@@ -63,6 +72,9 @@ pub struct ReproduceArgs {
 
 /// The learned methods, in the paper's order (Fig. 5 a–d), each read from `<name>.safetensors`.
 const LEARNED: [&str; 4] = ["cadrl", "lstm_rl", "sarl", "cam_rl"];
+
+/// The reference planner (not a method: it knows the humans' future), left out of Table 5.
+const ORACLE: &str = "oracle";
 
 /// The method every Table 5 row starts from.
 const PROPOSED: &str = "cam_rl";
@@ -146,7 +158,26 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
         policy: "orca".into(),
         model: None,
         safety_space: a.orca_safety_space,
+        nav_params: None,
+        forecast: false,
+        no_value_after_terminal: false,
     }];
+    // The reference row "what any policy could achieve here": only for an invisible robot,
+    // whose crowd has a fixed future.
+    if a.visible {
+        eprintln!(
+            "note: no `{ORACLE}` row with --visible (humans that react have no fixed future)"
+        );
+    } else {
+        methods.push(PolicyArgs {
+            policy: ORACLE.into(),
+            model: None,
+            safety_space: 0.0,
+            nav_params: None,
+            forecast: false,
+            no_value_after_terminal: false,
+        });
+    }
     let mut skipped = Vec::new();
     for name in LEARNED {
         let path = a.models.join(format!("{name}.safetensors"));
@@ -155,9 +186,31 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
                 policy: name.into(),
                 model: Some(path),
                 safety_space: a.orca_safety_space,
+                nav_params: None,
+                forecast: false,
+                no_value_after_terminal: false,
             });
         } else {
             skipped.push(name.to_string());
+        }
+    }
+    if a.forecast {
+        let learned: Vec<PolicyArgs> = methods
+            .iter()
+            .filter(|m| m.model.is_some())
+            .cloned()
+            .collect();
+        methods.extend(learned.into_iter().map(|m| PolicyArgs {
+            forecast: true,
+            ..m
+        }));
+    }
+    if let Some(file) = &a.nav_params {
+        if let Some(cam) = methods.iter().find(|m| m.policy == PROPOSED).cloned() {
+            methods.push(PolicyArgs {
+                nav_params: Some(file.clone()),
+                ..cam
+            });
         }
     }
     warn_skipped(&skipped, &a.models);
@@ -266,7 +319,10 @@ fn tables(a: &ReproduceArgs, reports: &[EvalReport], skipped: &[String]) -> Resu
         )),
         Some(first) => {
             let mut table = ComparisonTable::default();
-            for other in circle10.iter().filter(|r| r.policy != PROPOSED) {
+            // Like with like: the deployable rows here (the forecast rows get their own test).
+            for other in circle10.iter().filter(|r| {
+                r.policy != PROPOSED && r.policy != ORACLE && !r.policy.ends_with("_forecast")
+            }) {
                 table
                     .comparisons
                     .push(compare_reports(first, other, &WilcoxonOptions::paper())?);

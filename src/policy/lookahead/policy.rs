@@ -1,7 +1,7 @@
 //! The learned policy as a [`RobotPolicy`]: a [`Lookahead`] engine, a shared value network and
 //! ε-greedy exploration with an owned, seeded RNG.
 
-use super::{Decision, Lookahead, LookaheadConfig, LookaheadConfigError};
+use super::{Decision, HumanPrediction, Lookahead, LookaheadConfig, LookaheadConfigError};
 use crate::geometry::Vec2;
 use crate::policy::nets::{NetKind, ValueNet};
 use crate::policy::state::JointState;
@@ -71,7 +71,7 @@ impl From<Box<dyn ValueNet>> for SharedNet {
 ///     position: Vec2::new(0.0, -8.0), velocity: Vec2::zeros(), radius: 0.3,
 ///     goal: Vec2::new(0.0, 8.0), v_pref: 1.0, heading: 0.0,
 /// };
-/// let obs = Observation { robot: &robot, humans: &[], time: 0.0, time_step: 0.25 };
+/// let obs = Observation { robot: &robot, humans: &[], time: 0.0, time_step: 0.25, next_humans: None };
 /// let v = policy.act(&obs).unwrap();
 /// assert!(v.norm() <= 1.0 + 1e-9);
 /// assert_eq!(policy.last_values().len(), 81);
@@ -138,6 +138,17 @@ impl LookaheadPolicy {
         }
         self.epsilon = epsilon;
         Ok(())
+    }
+
+    /// Sets how the lookahead predicts the humans (e.g. the deployable constant velocity for
+    /// a model trained with the simulator's forecast).
+    pub fn set_human_prediction(&mut self, humans: HumanPrediction) {
+        self.engine.set_human_prediction(humans);
+    }
+
+    /// Sets [`LookaheadConfig::value_after_terminal`].
+    pub fn set_value_after_terminal(&mut self, on: bool) {
+        self.engine.set_value_after_terminal(on);
     }
 
     /// The exploration rate ε.
@@ -225,6 +236,10 @@ impl RobotPolicy for LookaheadPolicy {
         self.has_attention = false;
     }
 
+    fn wants_forecast(&self) -> bool {
+        self.engine.config().humans == HumanPrediction::Simulator
+    }
+
     fn act(&mut self, obs: &Observation<'_>) -> Result<Vec2, PolicyError> {
         self.decide(obs).map(|d| d.velocity)
     }
@@ -290,6 +305,7 @@ mod tests {
             humans,
             time: 0.0,
             time_step: 0.25,
+            next_humans: None,
         }
     }
 

@@ -58,9 +58,7 @@ use super::nav_control::{
     CmdVelPublisher, Control, Event, Identity, LogThrottle, Outputs, LOG_PERIOD,
 };
 use crate::nav::{ConfigError, InputKind, Navigator};
-use crate::policy::{
-    LookaheadConfig, LookaheadConfigError, LookaheadPolicy, ModelError, ValueModel,
-};
+use crate::policy::{load_policy, LoadPolicyError, LookaheadConfigError, ModelError};
 use crate::sim::{OrcaParams, OrcaRobot, Preset, RobotPolicy, SimConfig};
 
 /// The node's default base name.
@@ -233,7 +231,10 @@ pub fn build_policy(choice: &NavPolicyChoice) -> Result<Box<dyn RobotPolicy>, Na
 }
 
 fn learned_policy(path: &Path) -> Result<Box<dyn RobotPolicy>, NavNodeError> {
-    let (model, meta) = ValueModel::load(path).map_err(NavNodeError::Model)?;
+    let (policy, meta) = load_policy(path).map_err(|e| match e {
+        LoadPolicyError::Lookahead { source, .. } => NavNodeError::Lookahead(source),
+        LoadPolicyError::Model(e) => NavNodeError::Model(e),
+    })?;
     log::info!(
         "model {}: {:?}, preset {:?}, scenario {:?}, {} humans, {} IL + {} RL episodes, commit {:?}",
         path.display(),
@@ -245,8 +246,7 @@ fn learned_policy(path: &Path) -> Result<Box<dyn RobotPolicy>, NavNodeError> {
         meta.rl_episodes,
         meta.git_commit
     );
-    let lookahead = LookaheadConfig::for_sim(&SimConfig::preset(meta.preset));
-    Ok(Box::new(LookaheadPolicy::new(Box::new(model), &lookahead)?))
+    Ok(Box::new(policy))
 }
 
 /// A running `camrl_nav` node (see the module docs). Dropping it without

@@ -1,0 +1,17 @@
+# RL probe (issue 10): ~1 000 RL episodes from the shipped imitation model, 300 validation
+# cases every 500 episodes. Cause 6 (found here): the lookahead scores a predicted collision
+# or goal by its reward alone, without gamma-bar * V of the state after it.
+name: p6_terminal
+model: cam_rl
+scenario: circle
+humans: 10
+preset: paper
+seed: 0
+output_dir: runs/probes
+imitation:
+  from_model: models/cam_rl.safetensors
+rl:
+  episodes: 1000
+  validation_interval: 500
+  validation_cases: 300
+  lookahead_value_after_terminal: false
