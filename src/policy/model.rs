@@ -280,4 +280,12 @@ impl ValueNet for ValueModel {
     fn forward_with_attention(&self, batch: &StateBatch) -> (Tensor, Option<Tensor>) {
         self.net.forward_with_attention(batch)
     }
+
+    fn mse_backward(
+        &self,
+        batch: &StateBatch,
+        targets: &Tensor,
+    ) -> Option<Result<f64, tch::TchError>> {
+        self.net.mse_backward(batch, targets)
+    }
 }

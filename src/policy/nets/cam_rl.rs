@@ -32,8 +32,9 @@ use super::gru::{BiGru, ZeroStateGruCell};
 use super::{NetKind, StateBatch, ValueNet, HUMAN_DIM, ROBOT_DIM};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
-use tch::{nn, Kind, Tensor};
+use tch::{nn, Kind, TchError, Tensor};
 
+mod backward;
 mod fused;
 
 use fused::Host;
@@ -168,6 +169,8 @@ pub struct CamRl {
     score: Option<Mlp>,
     /// Host buffers of the fused no-grad path, reused between calls.
     scratch: RefCell<Host>,
+    /// Tape and buffers of the fused training step (`backward.rs`), reused between calls.
+    train: RefCell<backward::Train>,
 }
 
 /// What the crowd branch produces for a batch with N ≥ 1.
@@ -222,6 +225,7 @@ impl CamRl {
             chi_v: Mlp::new(&(p / "chi_v"), 4 * h, &cfg.value_dims, 1),
             score,
             scratch: RefCell::new(Host::default()),
+            train: RefCell::new(backward::Train::default()),
         }
     }
 
@@ -320,6 +324,12 @@ impl ValueNet for CamRl {
     /// real humans of each state (all zeros for a state without real humans).
     fn forward_with_attention(&self, batch: &StateBatch) -> (Tensor, Option<Tensor>) {
         self.run(batch, true)
+    }
+
+    /// The fused training step (`cam_rl/backward.rs`) for per-feature attention on the CPU;
+    /// `None` (autograd) for the scalar ablation and anything else it does not cover.
+    fn mse_backward(&self, batch: &StateBatch, targets: &Tensor) -> Option<Result<f64, TchError>> {
+        self.fused_mse_backward(batch, targets)
     }
 }
 

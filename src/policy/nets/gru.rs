@@ -19,12 +19,17 @@
 //! 3. a masked step keeps the previous state: h = m·h' + (1 − m)·h;
 //! 4. the outputs are stacked once and the backward half flipped back to input order.
 //!
-//! The inference path (no autograd) lives in `fused`: [`BiGru::infer`], [`ZeroStateGruCell::infer`].
+//! The inference path (no autograd) lives in `fused`: [`BiGru::infer`], [`ZeroStateGruCell::infer`];
+//! the training path with a hand-derived backward in `backward`: [`BiGru::forward_train`],
+//! [`BiGru::backward_train`] and the same for the cell.
 
 use tch::{nn, Kind, Tensor};
 
+mod backward;
 mod fused;
 
+pub(crate) use backward::{add_grad_rows, ensure_grads, grad_of};
+pub use backward::{BiGruTape, CellTape};
 pub(crate) use fused::{buffer, exp_impl, host, host_mut, madd, with_best_simd};
 pub use fused::{exp_f32, sigmoid_f32, tanh_f32, GruScratch};
 

@@ -15,7 +15,7 @@ pub mod mlp;
 pub mod sarl;
 
 use serde::{Deserialize, Serialize};
-use tch::{nn, Tensor};
+use tch::{nn, TchError, Tensor};
 
 pub use cadrl::{Cadrl, CadrlConfig};
 pub use cam_rl::{CamRl, CamRlConfig};
@@ -62,6 +62,19 @@ pub trait ValueNet: Send {
     /// one over the real humans of each state (for markers and plots).
     fn forward_with_attention(&self, batch: &StateBatch) -> (Tensor, Option<Tensor>) {
         (self.forward(batch), None)
+    }
+    /// A fused training step, where the network has one: the loss mean((V − targets)²) of
+    /// the batch (`targets` `[B]`, V = [`ValueNet::forward`]) with its gradient
+    /// **accumulated** into every parameter's `.grad()` exactly as `loss.backward()` would
+    /// (call the optimiser's `zero_grad` first, as for autograd). `None`: not available for
+    /// this network or input; the caller then runs autograd. Faster than autograd because the
+    /// backward is written by hand (CAM-RL: `cam_rl/backward.rs`).
+    fn mse_backward(
+        &self,
+        _batch: &StateBatch,
+        _targets: &Tensor,
+    ) -> Option<Result<f64, TchError>> {
+        None
     }
 }
 
