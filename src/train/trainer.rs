@@ -475,6 +475,16 @@ fn sgd_step(
     targets: &Tensor,
 ) -> f64 {
     opt.zero_grad();
+    // The network's fused step where it has one (CAM-RL), else autograd below; a failed fused
+    // step may leave partial gradients, so autograd then starts from zero again.
+    match model.net().mse_backward(batch, targets) {
+        Some(Ok(loss)) => {
+            opt.step();
+            return loss;
+        }
+        Some(Err(_)) => opt.zero_grad(),
+        None => {}
+    }
     let values = model.net().forward(batch);
     let loss = (values - targets).square().mean(Kind::Float);
     loss.backward();
