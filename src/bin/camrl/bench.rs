@@ -4,12 +4,14 @@
 //! 1. simulator: steps per second on one core, paper preset, circle crossing, ORCA robot,
 //!    episodes regenerated from test seeds as they end (a realistic mix of states);
 //! 2. decision latency: one lookahead over all 81 actions, one libtorch thread, p50/p99;
-//! 3. one SGD step (batch 100, 10 humans), forward + backward + update, p50;
+//! 3. one SGD step (batch 100, 10 humans), forward + backward + update, p50: tch autograd and,
+//!    where the network has one (CAM-RL), the fused step (`ValueNet::mse_backward`), measured
+//!    alternately in the same run so that both see the same machine load;
 //! 4. training throughput: a short real training run (imitation + RL episodes with their 100
 //!    batches) and the full paper schedule projected from it.
 
 use anyhow::Result;
-use camrl::policy::nets::{NetConfig, NetKind};
+use camrl::policy::nets::{NetConfig, NetKind, ValueNet};
 use camrl::policy::{JointState, LookaheadConfig, LookaheadPolicy, ValueModel};
 use camrl::sim::{
     case_seed, scenario, Observation, OrcaRobot, Phase, RobotPolicy, ScenarioKind, SimConfig,
@@ -68,8 +70,15 @@ pub fn run(a: BenchArgs) -> Result<()> {
         }
     }
     for &kind in &kinds {
-        let p50 = sgd_step_ms(kind, budget)?;
-        println!("| SGD step, {kind:?}, batch 100, one thread | 10 humans | p50 {p50:.2} ms |");
+        match sgd_step_ms(kind, budget)? {
+            (p50, None) => println!(
+                "| SGD step, {kind:?}, batch 100, one thread | 10 humans | p50 {p50:.2} ms |"
+            ),
+            (p50, Some(fused)) => println!(
+                "| SGD step, {kind:?}, batch 100, one thread | 10 humans | autograd p50 {p50:.2} ms, fused p50 {fused:.2} ms (fused/autograd {:.2}) |",
+                fused / p50
+            ),
+        }
     }
     if !a.no_train {
         let (il_s, rl_ep_s, il_epoch_s) = training_throughput()?;
@@ -158,11 +167,14 @@ fn decision_latency(
     ))
 }
 
-/// p50 of one SGD step (forward, MSE, backward, momentum update) at batch 100 × 10 humans, ms.
-fn sgd_step_ms(kind: NetKind, budget: Duration) -> Result<f64> {
+/// p50 of one SGD step (forward, MSE, backward, momentum update) at batch 100 × 10 humans, ms,
+/// with tch autograd and (where the network has one) with its fused step, alternating.
+fn sgd_step_ms(kind: NetKind, budget: Duration) -> Result<(f64, Option<f64>)> {
     let cfg = SimConfig::default();
     let model = ValueModel::new(&NetConfig::default_for(kind), 0)?;
     let mut opt = Optimizer::new(model.var_store(), OptimizerKind::Sgd, 1e-3, 0.9);
+    let fused_model = ValueModel::new(&NetConfig::default_for(kind), 0)?;
+    let mut fused_opt = Optimizer::new(fused_model.var_store(), OptimizerKind::Sgd, 1e-3, 0.9);
     let states: Vec<JointState> = (0..100)
         .map(|i| {
             let w = scenario::generate(ScenarioKind::Circle, &cfg, 10, case_seed(Phase::Train, i));
@@ -172,7 +184,8 @@ fn sgd_step_ms(kind: NetKind, budget: Duration) -> Result<f64> {
         .collect::<Result<_, _>>()?;
     let batch = JointState::to_batch(&states);
     let target = Tensor::zeros([100], (Kind::Float, tch::Device::Cpu));
-    let mut samples = Vec::new();
+    let has_fused = fused_model.net().mse_backward(&batch, &target).is_some();
+    let (mut samples, mut fused) = (Vec::new(), Vec::new());
     let start = Instant::now();
     while start.elapsed() < budget || samples.len() < 20 {
         let t = Instant::now();
@@ -183,8 +196,18 @@ fn sgd_step_ms(kind: NetKind, budget: Duration) -> Result<f64> {
         loss.backward();
         opt.step();
         samples.push(t.elapsed().as_secs_f64() * 1e3);
+        if has_fused {
+            let t = Instant::now();
+            fused_opt.zero_grad();
+            if let Some(step) = fused_model.net().mse_backward(&batch, &target) {
+                step?;
+            }
+            fused_opt.step();
+            fused.push(t.elapsed().as_secs_f64() * 1e3);
+        }
     }
-    Ok(percentile(&mut samples, 0.5))
+    let fused = has_fused.then(|| percentile(&mut fused, 0.5));
+    Ok((percentile(&mut samples, 0.5), fused))
 }
 
 /// A short real training run: (s per demonstration, s per RL episode, s per imitation epoch).
