@@ -11,7 +11,7 @@
 //!    batches) and the full paper schedule projected from it.
 
 use anyhow::Result;
-use camrl::policy::nets::{NetConfig, NetKind, ValueNet};
+use camrl::policy::nets::{NetConfig, NetKind};
 use camrl::policy::{JointState, LookaheadConfig, LookaheadPolicy, ValueModel};
 use camrl::sim::{
     case_seed, scenario, Observation, OrcaRobot, Phase, RobotPolicy, ScenarioKind, SimConfig,

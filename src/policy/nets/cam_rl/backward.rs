@@ -85,10 +85,9 @@ impl Mlp {
                 let a = host(&input, &mut buf)?;
                 // SAFETY: `dx` comes from `buffer`; the slice ends before the next op.
                 let g = unsafe { host_mut(dx)? };
+                // A select, not a conditional store, so that it vectorises.
                 for (g, a) in g.iter_mut().zip(a) {
-                    if *a <= 0.0 {
-                        *g = 0.0;
-                    }
+                    *g = if *a > 0.0 { *g } else { 0.0 };
                 }
             }
             dy = dx.shallow_clone();
@@ -173,7 +172,7 @@ fn attention_forward<const FMA: bool>(
 #[allow(clippy::too_many_arguments)]
 fn attention_backward<const FMA: bool>(
     (b, n, f): (usize, usize, usize),
-    (w, beta, total, joint, djoint): (&[f32], &[f32], &[f32], &[f32], &[f32]),
+    [w, beta, total, joint, djoint]: [&[f32]; 5],
     scratch: &mut [f32],
     dbeta: &mut [f32],
     dkappa: &mut [f32],
@@ -369,7 +368,7 @@ impl CamRl {
             {
                 // SAFETY: as above.
                 let dbeta = unsafe { host_mut(&dbeta_t)? };
-                let ins = (&tr.w[..n * b * f], beta, total, joint_copy, djoint);
+                let ins = [&tr.w[..n * b * f], beta, total, joint_copy, djoint];
                 with_best_simd!(F => attention_backward::<F>(dims, ins, &mut scratch, dbeta, dkappa));
             }
             let dk_psi_t = self

@@ -84,10 +84,12 @@ pub struct BiGruTape {
     ghn: Vec<f32>,
     /// `[N·B, 2H]` the output h_o (row position·B + b, forward ‖ backward state).
     pub out: Vec<f32>,
-    /// Backward: `[B·N, 6H]` ∂gi, `[2, N, B, 3H]` ∂gh, `[2, B, H]` ∂h carried.
+    /// Backward: `[B·N, 6H]` ∂gi, `[2, N, B, 3H]` ∂gh, `[2, B, H]` ∂h carried outside W_hh
+    /// and through it (∂gh W_hh of the step after).
     dgi: Option<Tensor>,
     dgh: Option<Tensor>,
     dh: Option<Tensor>,
+    dhw: Option<Tensor>,
 }
 
 /// Step sizes.
@@ -115,7 +117,7 @@ struct StepTape<'a> {
 fn step_forward<const FMA: bool, const MASK: bool>(
     Dims { b, n, h }: Dims,
     t: usize,
-    (gi, gh, b_hh, mask, zeros): (&[f32], &[f32], &[f32], &[f32], &[f32]),
+    [gi, gh, b_hh, mask, zeros]: [&[f32]; 5],
     tp: StepTape<'_>,
 ) {
     let g = 3 * h;
@@ -142,12 +144,15 @@ fn step_forward<const FMA: bool, const MASK: bool>(
             let (r, z) = (&mut tp.r[cur..][..h], &mut tp.z[cur..][..h]);
             let (c, ghn) = (&mut tp.c[cur..][..h], &mut tp.ghn[cur..][..h]);
             let out = &mut tp.out[(pos * b + bb) * 2 * h + d * h..][..h];
+            let [gi_r, gi_z, gi_n] = gates(gi_row, h);
+            let [gh_r, gh_z, gh_n] = gates(gh_row, h);
+            let [bh_r, bh_z, bh_n] = gates(bh, h);
             for j in 0..h {
                 let hprev = prev[j];
-                let rr = sigmoid_impl::<FMA>(gi_row[j] + (gh_row[j] + bh[j]));
-                let zz = sigmoid_impl::<FMA>(gi_row[h + j] + (gh_row[h + j] + bh[h + j]));
-                let hn = gh_row[2 * h + j] + bh[2 * h + j];
-                let cc = tanh_impl::<FMA>(madd::<FMA>(rr, hn, gi_row[2 * h + j]));
+                let rr = sigmoid_impl::<FMA>(gi_r[j] + (gh_r[j] + bh_r[j]));
+                let zz = sigmoid_impl::<FMA>(gi_z[j] + (gh_z[j] + bh_z[j]));
+                let hn = gh_n[j] + bh_n[j];
+                let cc = tanh_impl::<FMA>(madd::<FMA>(rr, hn, gi_n[j]));
                 let mut new = madd::<FMA>(zz, hprev - cc, cc);
                 if MASK {
                     new = madd::<FMA>(m, new - hprev, hprev);
@@ -175,11 +180,14 @@ struct StepGrad<'a> {
     dgi: &'a mut [f32],
     dgh: &'a mut [f32],
     dh: &'a mut [f32],
+    /// `[2, B, H]` ∂gh W_hh of the step after (zeros at the last step).
+    dhw: &'a [f32],
 }
 
-/// Backward of step `t`, both directions (module docs): reads ∂h carried in `dh` `[2, B, H]`
-/// plus the step's output gradient, writes ∂gi, ∂gh of the step and leaves in `dh` the part
-/// of ∂h_{t−1} that does not go through W_hh (the caller adds W_hhᵀ ∂gh).
+/// Backward of step `t`, both directions (module docs): ∂h = `dh` + `dhw` (carried from the
+/// step after) + the step's output gradient; writes ∂gi, ∂gh of the step and leaves in `dh`
+/// the part of ∂h_{t−1} that does not go through W_hh (the caller computes ∂gh W_hh into
+/// `dhw`: one `bmm` without accumulation, which is faster than a `baddbmm_` in place).
 #[inline(always)]
 fn step_backward<const FMA: bool, const MASK: bool>(
     Dims { b, n, h }: Dims,
@@ -202,10 +210,12 @@ fn step_backward<const FMA: bool, const MASK: bool>(
             let (c, ghn) = (&s.c[cur..][..h], &s.ghn[cur..][..h]);
             let d_out = &s.d_out[(pos * b + bb) * 2 * h + d * h..][..h];
             let dh = &mut s.dh[(d * b + bb) * h..][..h];
-            let dgi = &mut s.dgi[(bb * n + pos) * 2 * g + d * g..][..g];
-            let dgh = &mut s.dgh[((d * n + t) * b + bb) * g..][..g];
+            let dhw = &s.dhw[(d * b + bb) * h..][..h];
+            let [dgi_r, dgi_z, dgi_n] =
+                gates_mut(&mut s.dgi[(bb * n + pos) * 2 * g + d * g..][..g], h);
+            let [dgh_r, dgh_z, dgh_n] = gates_mut(&mut s.dgh[((d * n + t) * b + bb) * g..][..g], h);
             for j in 0..h {
-                let grad = dh[j] + d_out[j];
+                let grad = dh[j] + dhw[j] + d_out[j];
                 let (dnew, mut dprev) = if MASK {
                     (m * grad, (1.0 - m) * grad)
                 } else {
@@ -218,16 +228,33 @@ fn step_backward<const FMA: bool, const MASK: bool>(
                 let dan = dc * (1.0 - cc * cc);
                 let dar = dan * ghn[j] * (rr * (1.0 - rr));
                 let daz = dz * (zz * (1.0 - zz));
-                dgi[j] = dar;
-                dgi[h + j] = daz;
-                dgi[2 * h + j] = dan;
-                dgh[j] = dar;
-                dgh[h + j] = daz;
-                dgh[2 * h + j] = dan * rr;
+                dgi_r[j] = dar;
+                dgi_z[j] = daz;
+                dgi_n[j] = dan;
+                dgh_r[j] = dar;
+                dgh_z[j] = daz;
+                dgh_n[j] = dan * rr;
                 dh[j] = dprev;
             }
         }
     }
+}
+
+/// The r, z, n parts (`h` each) of a gate row: exact-length slices, so that the loops over
+/// them carry no bounds checks and vectorise.
+#[inline(always)]
+fn gates(row: &[f32], h: usize) -> [&[f32]; 3] {
+    let (r, rest) = row.split_at(h);
+    let (z, n) = rest.split_at(h);
+    [r, &z[..h], &n[..h]]
+}
+
+/// [`gates`], mutably.
+#[inline(always)]
+fn gates_mut(row: &mut [f32], h: usize) -> [&mut [f32]; 3] {
+    let (r, rest) = row.split_at_mut(h);
+    let (z, n) = rest.split_at_mut(h);
+    [r, &mut z[..h], &mut n[..h]]
 }
 
 /// A `Vec` resized (not shrunk) to `len` elements, contents unspecified.
@@ -263,7 +290,10 @@ impl BiGru {
         let gi_t = buffer(&mut tape.gi, &[(b * n) as i64, 6 * h as i64])?;
         let _ = b_ih.f_addmm_out(gi_t, &x, &w_ih.f_tr()?)?;
         tape.x = Some(x);
-        let w_hh = Tensor::f_stack(&self.w_hh, 0)?.f_transpose(1, 2)?;
+        // W_hhᵀ [2, H, 3H], contiguous: `bmm` is ≈ 30 % slower on the transposed view.
+        let w_hh = Tensor::f_stack(&self.w_hh, 0)?
+            .f_transpose(1, 2)?
+            .f_contiguous()?;
         let b_hh_t = Tensor::f_stack(&self.b_hh, 0)?;
         let mut b_buf = Vec::new();
         let b_hh = host(&b_hh_t, &mut b_buf)?;
@@ -293,7 +323,7 @@ impl BiGru {
                 ghn: &mut tape.ghn,
                 out: &mut tape.out,
             };
-            let ins = (gi, gh, b_hh, &tape.mask[..], &zeros[..]);
+            let ins = [gi, gh, b_hh, &tape.mask[..], &zeros[..]];
             if tape.mask.is_empty() {
                 with_best_simd!(F => step_forward::<F, false>(dims, t, ins, tp));
             } else {
@@ -317,14 +347,18 @@ impl BiGru {
         let dgi_t = buffer(&mut tape.dgi, &[(b * n) as i64, 2 * g])?;
         let dgh_t = buffer(&mut tape.dgh, &[2, n as i64, b as i64, g])?;
         let dh_t = buffer(&mut tape.dh, &[2, b as i64, h as i64])?;
+        let dhw_t = buffer(&mut tape.dhw, &[2, b as i64, h as i64])?;
         let w_hh = Tensor::f_stack(&self.w_hh, 0)?;
         let zeros = vec![0.0f32; h];
         let mut hs_buf = Vec::new();
-        // SAFETY: `dh_t` comes from `buffer`; nothing else uses it here.
+        // SAFETY: `dh_t`, `dhw_t` come from `buffer`; nothing else uses them here.
         unsafe { host_mut(dh_t)? }.fill(0.0);
+        unsafe { host_mut(dhw_t)? }.fill(0.0);
+        let mut dhw_buf = Vec::new();
         for t in (0..n).rev() {
             {
                 let hs = host(hs_t, &mut hs_buf)?;
+                let dhw = host(dhw_t, &mut dhw_buf)?;
                 // SAFETY: three distinct tensors from `buffer`; the slices end before the
                 // next op reads them.
                 let (dgi, dgh, dh) =
@@ -339,6 +373,7 @@ impl BiGru {
                     dgi,
                     dgh,
                     dh,
+                    dhw,
                 };
                 let ins = (&tape.mask[..], &zeros[..]);
                 if tape.mask.is_empty() {
@@ -348,10 +383,8 @@ impl BiGru {
                 }
             }
             if t > 0 {
-                // ∂h_{t−1} += ∂gh W_hh, both directions: [2, B, 3H] × [2, 3H, H].
-                let _ = dh_t
-                    .shallow_clone()
-                    .f_baddbmm_(&dgh_t.f_select(1, t as i64)?, &w_hh)?;
+                // ∂h_{t−1} gets ∂gh W_hh, both directions: [2, B, 3H] × [2, 3H, H].
+                let _ = dgh_t.f_select(1, t as i64)?.f_bmm_out(dhw_t, &w_hh)?;
             }
         }
         for d in 0..2 {
@@ -415,7 +448,8 @@ fn cell_forward<const FMA: bool>(gi: &[f32], bias: &[f32], g: usize, tape: &mut 
         .zip(tape.z.chunks_exact_mut(g))
         .zip(tape.n.chunks_exact_mut(g));
     for ((row, dst), ((r, z), n)) in rows.zip(tapes) {
-        let (gi_r, gi_z, gi_n) = (&row[..g], &row[g..2 * g], &row[2 * g..3 * g]);
+        let [gi_r, gi_z, gi_n] = gates(row, g);
+        let (r, z, n, dst) = (&mut r[..g], &mut z[..g], &mut n[..g], &mut dst[..g]);
         for j in 0..g {
             r[j] = sigmoid_impl::<FMA>(gi_r[j] + b_r[j]);
             z[j] = sigmoid_impl::<FMA>(gi_z[j] + b_z[j]);
@@ -437,12 +471,16 @@ fn cell_backward<const FMA: bool>(
     db_hh: &mut [f32],
 ) {
     db_hh.fill(0.0);
+    let [db_r, db_z, db_n] = gates_mut(db_hh, g);
+    let b_n = &b_n[..g];
     let rows = d_out.chunks_exact(g).zip(dgi.chunks_exact_mut(3 * g));
     let tapes = r
         .chunks_exact(g)
         .zip(z.chunks_exact(g))
         .zip(n.chunks_exact(g));
     for ((dy, dgi), ((r, z), n)) in rows.zip(tapes) {
+        let [dgi_r, dgi_z, dgi_n] = gates_mut(dgi, g);
+        let (dy, r, z, n) = (&dy[..g], &r[..g], &z[..g], &n[..g]);
         for j in 0..g {
             // h = n − z·n: ∂n = (1 − z)∂h, ∂z = −n·∂h.
             let dn = dy[j] * (1.0 - z[j]);
@@ -450,12 +488,12 @@ fn cell_backward<const FMA: bool>(
             let dan = dn * (1.0 - n[j] * n[j]);
             let dar = dan * b_n[j] * (r[j] * (1.0 - r[j]));
             let daz = dz * (z[j] * (1.0 - z[j]));
-            dgi[j] = dar;
-            dgi[g + j] = daz;
-            dgi[2 * g + j] = dan;
-            db_hh[j] += dar;
-            db_hh[g + j] += daz;
-            db_hh[2 * g + j] = madd::<FMA>(dan, r[j], db_hh[2 * g + j]);
+            dgi_r[j] = dar;
+            dgi_z[j] = daz;
+            dgi_n[j] = dan;
+            db_r[j] += dar;
+            db_z[j] += daz;
+            db_n[j] = madd::<FMA>(dan, r[j], db_n[j]);
         }
     }
 }
