@@ -62,7 +62,8 @@ pub struct Plan {
 impl Plan {
     /// Time to the goal of a found plan, s.
     pub fn duration(&self, time_step: f64) -> Option<f64> {
-        self.found.then(|| self.velocities.len() as f64 * time_step)
+        self.found
+            .then_some(self.velocities.len() as f64 * time_step)
     }
 }
 
@@ -104,14 +105,15 @@ fn timed_out(cfg: &SimConfig, steps: usize) -> bool {
 
 /// The last step at which reaching the goal still counts as a success.
 fn last_step(cfg: &SimConfig) -> usize {
-    let mut j = 1;
     // The simulator decides a step's outcome after it: with a margin the clock comes first,
     // without one the goal beats the clock at the step that reaches the limit.
-    while !timed_out(cfg, j - 1) && !(cfg.timeout_margin > 0.0 && timed_out(cfg, j)) {
+    let counts = |j: usize| {
+        let clock_first = cfg.timeout_margin > 0.0 && timed_out(cfg, j);
+        !timed_out(cfg, j - 1) && !clock_first
+    };
+    let mut j = 1;
+    while counts(j) && j < 1_000_000 {
         j += 1;
-        if j > 1_000_000 {
-            break;
-        }
     }
     j - 1
 }
@@ -413,6 +415,13 @@ mod tests {
             }
         }
         assert!(found >= 10, "the oracle found only {found} of 12 crossings");
+    }
+
+    #[test]
+    fn the_last_step_follows_the_simulators_clock() {
+        // paper: goal beats the clock at t = 30 s (step 120); crowdnav: timeout at t ≥ 24 s.
+        assert_eq!(last_step(&SimConfig::preset(Preset::Paper)), 120);
+        assert_eq!(last_step(&SimConfig::preset(Preset::CrowdNav)), 95);
     }
 
     #[test]

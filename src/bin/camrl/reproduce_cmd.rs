@@ -334,6 +334,23 @@ fn tables(a: &ReproduceArgs, reports: &[EvalReport], skipped: &[String]) -> Resu
             s.push_str(&table.details_markdown());
         }
     }
+    let forecast_first = format!("{PROPOSED}_forecast");
+    if let Some(first) = circle10.iter().find(|r| r.policy == forecast_first) {
+        s.push_str(
+            "\n### Table 5 with the simulator's forecast (CrowdNav's `query_env` test protocol)\n\n",
+        );
+        let mut table = ComparisonTable::default();
+        for other in circle10
+            .iter()
+            .filter(|r| r.policy.ends_with("_forecast") && r.policy != forecast_first)
+        {
+            table
+                .comparisons
+                .push(compare_reports(first, other, &WilcoxonOptions::paper())?);
+        }
+        s.push_str(&table.to_markdown());
+        s.push('\n');
+    }
     Ok(s)
 }
 
