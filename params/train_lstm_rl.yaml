@@ -1,11 +1,18 @@
 # lstm_rl (baseline) on the paper's setting: circle crossing, 10 humans (half ORCA, half Social Force).
 # Every key left out takes the paper's value (DESIGN §5); see `camrl::train::TrainConfig`.
+# The paper's schedule with the recipe of docs/training.md (its departures from the paper are
+# marked `recipe:` and argued in docs/decisions.md).
 name: lstm_rl
 model: lstm_rl
 scenario: circle
 humans: 10
 preset: paper
 seed: 0
+output_dir: models/runs
+# recipe: train the robot as deployed, with camrl_nav's limits (params/camrl_nav.yaml).
+robot_limits:
+  max_speed: 1.0
+  max_accel: 2.0
 gamma: 0.9
 batch_size: 100
 memory_capacity: 100000
@@ -26,5 +33,7 @@ rl:
   epsilon_decay_episodes: 5000
   target_update_interval: 50
   validation_interval: 1000
-  validation_cases: 100
+  validation_cases: 300   # recipe: 300, not 100 (standard error 0.05 -> 0.03)
   pipeline: true
+  # recipe: a predicted collision or goal is scored by its reward alone (docs/training.md).
+  lookahead_value_after_terminal: false

@@ -190,7 +190,8 @@ fn reference(policy: &NavPolicy, results: &Path) -> EvalReport {
     // As camrl_nav does (tch's intra-op threads could change float summation order).
     tch::set_num_threads(1);
     let factory = || {
-        let p = build_policy(&nav.policy).map_err(|e| EvalError::Policy(e.to_string()))?;
+        let p =
+            build_policy(&nav.policy, &nav.nav).map_err(|e| EvalError::Policy(e.to_string()))?;
         let r = LockstepNavPolicy::new(nav.nav.clone(), p, &sim.odom_frame, &sim.base_frame)
             .map_err(|e| EvalError::Policy(e.to_string()))?;
         Ok(Box::new(r) as Box<dyn camrl::sim::RobotPolicy>)

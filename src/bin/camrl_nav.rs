@@ -136,7 +136,7 @@ fn run(cli: &Cli, ros: &RosArgs) -> Result<(), Failure> {
     log::info!("camrl_nav {fqn} configuration: {:?}", setup.config);
     // Small batches: libtorch's intra-op threads cost more than they bring (policy docs).
     tch::set_num_threads(1);
-    let policy = build_policy(&setup.config.policy).map_err(config)?;
+    let policy = build_policy(&setup.config.policy, &setup.config.nav).map_err(config)?;
     let dds = DdsConfig::from_env().map_err(config)?;
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

@@ -5,9 +5,11 @@
 //! simulator, agent-centric frame in the policy).
 
 mod angle;
+mod limits;
 mod segment;
 
 pub use angle::{heading_of, wrap_angle};
+pub use limits::{cap_speed, limit_accel, limit_velocity};
 pub use segment::{point_segment_distance, swept_min_distance};
 
 /// A 2-D vector or point, metres (or m/s for velocities).

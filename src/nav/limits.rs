@@ -1,5 +1,6 @@
 //! Velocity limits and frame rotation: pure functions of plain numbers (RPP's
-//! `regulation_functions` without the ROS types).
+//! `regulation_functions` without the ROS types). The limits themselves live in
+//! [`crate::geometry`] (the policy's lookahead applies the same ones) and are re-exported here.
 //!
 //! How a policy velocity becomes a command ([`limit_velocity`]):
 //! 1. the policy's odom-frame velocity is capped to the combined planar speed `max_speed`
@@ -14,36 +15,7 @@
 
 use crate::geometry::Vec2;
 
-/// `v` scaled down to planar speed `max_speed` when faster, m/s; unchanged otherwise (a NaN
-/// input stays NaN, for the caller's finiteness check).
-///
-/// ```
-/// use camrl::nav::cap_speed;
-/// use camrl::geometry::vec2;
-/// assert!((cap_speed(vec2(3.0, 4.0), 1.0) - vec2(0.6, 0.8)).norm() < 1e-12);
-/// ```
-pub fn cap_speed(v: Vec2, max_speed: f64) -> Vec2 {
-    let speed = v.norm();
-    if speed > max_speed {
-        v * (max_speed / speed)
-    } else {
-        v
-    }
-}
-
-/// `target`, moved toward from `reference` by at most `max_dv` (m/s): the velocity-vector
-/// change per command is clamped to a disc, so the direction of the change is kept.
-pub fn limit_accel(target: Vec2, reference: Vec2, max_dv: f64) -> Vec2 {
-    reference + cap_speed(target - reference, max_dv)
-}
-
-/// The command velocity, odom frame, m/s: `target` capped at `max_speed` and within `max_dv`
-/// of the (capped) `reference` (see the module docs for the order and why it keeps both).
-pub fn limit_velocity(target: Vec2, reference: Vec2, max_speed: f64, max_dv: f64) -> Vec2 {
-    let target = cap_speed(target, max_speed);
-    let reference = cap_speed(reference, max_speed);
-    limit_accel(target, reference, max_dv)
-}
+pub use crate::geometry::{cap_speed, limit_accel, limit_velocity};
 
 /// A vector in the odom frame expressed in the base frame of a robot with heading `yaw`
 /// (rad): the rotation by `−yaw`.

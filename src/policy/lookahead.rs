@@ -28,7 +28,7 @@
 use super::actions::{ActionSpace, ActionSpaceConfig, ActionSpaceError};
 use super::nets::ValueNet;
 use super::state::{BatchBuilder, JointState, StateError};
-use crate::geometry::{heading_of, swept_min_distance, Vec2};
+use crate::geometry::{heading_of, limit_velocity, swept_min_distance, Vec2};
 use crate::sim::{
     is_collision, step_reward, AgentState, ObservableState, Observation, PolicyError, Preset,
     RewardConfig, SimConfig,
@@ -63,6 +63,43 @@ pub struct LookaheadConfig {
     /// reward alone, as the TD targets do (a terminal state has no future): otherwise a
     /// collision next to the goal scores −0.1 + γ̄·V(near the goal) and can beat waiting.
     pub value_after_terminal: bool,
+    /// The base's velocity limits (default: none, the paper's instantaneous velocity changes).
+    /// Given them, every action's velocity is first brought within reach of the robot's
+    /// current velocity ([`limit_velocity`], the navigator's own rule), so the lookahead
+    /// predicts where the robot will really be and the command it returns is one the
+    /// navigator passes unchanged.
+    #[serde(default)]
+    pub robot_limits: Option<VelocityLimits>,
+}
+
+/// Speed and acceleration limits of a holonomic base (the node's `max_speed`, `max_accel`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VelocityLimits {
+    /// Largest planar speed, m/s (range `(0, ∞)`).
+    pub max_speed: f64,
+    /// Largest change of the planar velocity vector per second, m/s² (range `(0, ∞)`).
+    pub max_accel: f64,
+}
+
+impl VelocityLimits {
+    /// Checks both limits are finite and positive.
+    pub fn validate(&self) -> Result<(), LookaheadConfigError> {
+        for (name, value) in [
+            ("robot_limits.max_speed", self.max_speed),
+            ("robot_limits.max_accel", self.max_accel),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(LookaheadConfigError::OutOfRange {
+                    name,
+                    value,
+                    min: 0.0,
+                    max: f64::INFINITY,
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// How a lookahead predicts the humans one step ahead.
@@ -86,6 +123,7 @@ impl Default for LookaheadConfig {
             reward: SimConfig::preset(Preset::Paper).reward,
             humans: HumanPrediction::ConstantVelocity,
             value_after_terminal: true,
+            robot_limits: None,
         }
     }
 }
@@ -162,6 +200,9 @@ impl Lookahead {
                 max: 1.0,
             });
         }
+        if let Some(l) = &config.robot_limits {
+            l.validate()?;
+        }
         let space = ActionSpace::new(&config.actions)?;
         Ok(Lookahead {
             config: config.clone(),
@@ -191,6 +232,18 @@ impl Lookahead {
     /// Sets [`LookaheadConfig::value_after_terminal`].
     pub fn set_value_after_terminal(&mut self, on: bool) {
         self.config.value_after_terminal = on;
+    }
+
+    /// Sets [`LookaheadConfig::robot_limits`] (validated: finite, positive).
+    pub fn set_robot_limits(
+        &mut self,
+        limits: Option<VelocityLimits>,
+    ) -> Result<(), LookaheadConfigError> {
+        if let Some(l) = &limits {
+            l.validate()?;
+        }
+        self.config.robot_limits = limits;
+        Ok(())
     }
 
     /// The action space.
@@ -241,6 +294,12 @@ impl Lookahead {
         }
         self.space
             .velocities_into(robot.v_pref, &mut self.velocities);
+        if let Some(l) = self.config.robot_limits {
+            let max_dv = l.max_accel * dt;
+            for v in &mut self.velocities {
+                *v = limit_velocity(*v, robot.velocity, l.max_speed, max_dv);
+            }
+        }
         self.builder.begin(obs.humans.len());
         self.rewards.clear();
         self.terminal.clear();
@@ -622,5 +681,45 @@ mod tests {
         assert_ne!(best, straight);
         // Non-terminal actions are scored as before.
         assert!((without.scores()[best] - with.scores()[best]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn with_robot_limits_every_proposed_velocity_is_within_reach() {
+        let mut r = robot((0.0, 5.0));
+        r.velocity = Vec2::new(1.0, 0.0);
+        let limits = VelocityLimits {
+            max_speed: 0.9,
+            max_accel: 2.0,
+        };
+        let mut engine = Lookahead::new(&LookaheadConfig {
+            robot_limits: Some(limits),
+            ..Default::default()
+        })
+        .unwrap();
+        engine.prepare(&obs(&r, &[])).unwrap();
+        let mut moved = 0;
+        for i in 0..engine.len() {
+            let v = engine.velocity(i).unwrap();
+            assert!(v.norm() <= 0.9 + 1e-12);
+            assert!(
+                (v - Vec2::new(0.9, 0.0)).norm() <= 0.5 + 1e-12,
+                "{i}: {v:?}"
+            );
+            // The predicted next state moves the robot by that velocity.
+            let next = engine.next_state(i).unwrap();
+            assert!(
+                (f64::from(next.robot[2]).hypot(f64::from(next.robot[3])) - v.norm()).abs() < 1e-5
+            );
+            moved += usize::from(v.norm() > 0.4);
+        }
+        assert!(moved > 40, "most actions keep moving: {moved}");
+        let bad = LookaheadConfig {
+            robot_limits: Some(VelocityLimits {
+                max_speed: 1.0,
+                max_accel: 0.0,
+            }),
+            ..Default::default()
+        };
+        assert!(Lookahead::new(&bad).is_err());
     }
 }

@@ -31,7 +31,7 @@ pub use actions::{Action, ActionSpace, ActionSpaceConfig, ActionSpaceError};
 pub use load::{load_policy, LoadPolicyError};
 pub use lookahead::{
     best_action, Decision, HumanPrediction, Lookahead, LookaheadConfig, LookaheadConfigError,
-    LookaheadPolicy, SharedNet,
+    LookaheadPolicy, SharedNet, VelocityLimits,
 };
 pub use model::{ModelError, ModelMetadata, ValueModel, MODEL_FORMAT_VERSION};
 pub use oracle::{Oracle, OracleConfig};

@@ -2,7 +2,7 @@
 //! from YAML (`params/train_<model>.yaml`) and validated before anything runs.
 
 use crate::policy::nets::{NetConfig, NetKind};
-use crate::policy::{HumanPrediction, LookaheadConfig};
+use crate::policy::{HumanPrediction, LookaheadConfig, VelocityLimits};
 use crate::sim::{Preset, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -162,6 +162,10 @@ pub struct TrainConfig {
     pub preset: Preset,
     /// Overrides of the preset for the training episodes (default: none).
     pub train_sim: TrainSimConfig,
+    /// The base's speed and acceleration limits, applied in the lookahead of RL sampling and
+    /// validation and recorded in the model (default: none: instantaneous velocity changes, as
+    /// the paper). Set to the node's `max_speed`/`max_accel` to train the robot as deployed.
+    pub robot_limits: Option<VelocityLimits>,
     /// Seed of everything (default: `0`).
     pub seed: u64,
     /// Discount γ of `γ^{Δt·v_pref}` (default: `0.9`).
@@ -193,6 +197,7 @@ impl Default for TrainConfig {
             humans: 10,
             preset: Preset::Paper,
             train_sim: TrainSimConfig::default(),
+            robot_limits: None,
             seed: 0,
             gamma: 0.9,
             batch_size: 100,
@@ -277,6 +282,7 @@ impl TrainConfig {
             gamma: self.gamma,
             humans: self.rl.lookahead_humans,
             value_after_terminal: self.rl.lookahead_value_after_terminal,
+            robot_limits: self.robot_limits,
             ..LookaheadConfig::for_sim(&self.train_sim_config())
         }
     }
@@ -374,6 +380,13 @@ impl TrainConfig {
                 f.is_finite() && f >= 1.0,
                 ">= 1",
             )?;
+        }
+        if let Some(l) = &self.robot_limits {
+            l.validate().map_err(|_| ConfigError::OutOfRange {
+                name: "robot_limits",
+                value: l.max_speed.min(l.max_accel),
+                rule: "max_speed and max_accel finite and > 0",
+            })?;
         }
         self.train_sim_config()
             .validate()
@@ -474,5 +487,38 @@ mod tests {
             TrainConfig::from_yaml_file(&dir.path().join("missing.yaml")),
             Err(ConfigError::Io { .. })
         ));
+    }
+
+    #[test]
+    fn every_shipped_training_config_validates() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("params");
+        let mut seen = 0;
+        for dir in [root.clone(), root.join("probes")] {
+            for entry in std::fs::read_dir(&dir).unwrap() {
+                let path = entry.unwrap().path();
+                let name = path.file_name().unwrap().to_string_lossy().to_string();
+                let is_train = dir != root || name.starts_with("train_");
+                if is_train && name.ends_with(".yaml") {
+                    let c = TrainConfig::from_yaml_file(&path)
+                        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                    if let Some(m) = &c.imitation.from_model {
+                        let abs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(m);
+                        assert!(
+                            abs.is_file(),
+                            "{}: from_model {} missing",
+                            path.display(),
+                            m.display()
+                        );
+                    }
+                    seen += 1;
+                }
+            }
+        }
+        assert!(seen >= 8, "only {seen} training configs found");
+        // The shipped recipe keeps the paper's schedule.
+        let c = TrainConfig::from_yaml_file(&root.join("train_cam_rl.yaml")).unwrap();
+        assert_eq!((c.imitation.episodes, c.rl.episodes), (3000, 10_000));
+        assert_eq!((c.rl.epsilon_start, c.rl.epsilon_end), (0.5, 0.1));
+        assert!(!c.rl.lookahead_value_after_terminal);
     }
 }

@@ -1,10 +1,18 @@
 name: cam_rl
-output_dir: runs
+output_dir: models/runs
 model: cam_rl
 net: null
 scenario: circle
 humans: 10
 preset: paper
+train_sim:
+  time_limit: null
+  discomfort_time_scaled: null
+  robot_visible: null
+  social_force_max_speed_factor: null
+robot_limits:
+  max_speed: 1.0
+  max_accel: 2.0
 seed: 0
 gamma: 0.9
 batch_size: 100
@@ -17,6 +25,7 @@ imitation:
   epochs: 50
   learning_rate: 0.01
   safety_space: 0.15
+  from_model: models/imitation/cam_rl_il.safetensors
 rl:
   episodes: 10000
   learning_rate: 0.001
@@ -26,5 +35,8 @@ rl:
   epsilon_decay_episodes: 5000
   target_update_interval: 50
   validation_interval: 1000
-  validation_cases: 100
+  validation_cases: 300
   pipeline: true
+  store_timeouts: false
+  lookahead_humans: constant_velocity
+  lookahead_value_after_terminal: false

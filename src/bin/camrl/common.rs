@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use camrl::nav::{Deployed, NavConfig};
-use camrl::policy::{load_policy, HumanPrediction, Oracle, OracleConfig};
+use camrl::policy::{load_policy, HumanPrediction, Oracle, OracleConfig, VelocityLimits};
 use camrl::sim::{OrcaParams, OrcaRobot, Preset, RobotPolicy, ScenarioKind, SimConfig};
 use clap::Args;
 use std::path::PathBuf;
@@ -50,8 +50,9 @@ pub struct PolicyArgs {
     /// ORCA robot's safety space, m.
     #[arg(long, default_value_t = 0.0)]
     pub safety_space: f64,
-    /// The robot as deployed: pass the policy's commands through camrl_nav's speed cap and
-    /// acceleration limit, read from this node parameter file (e.g. `params/camrl_nav.yaml`).
+    /// The robot as deployed: camrl_nav's speed cap and acceleration limit from this node
+    /// parameter file (e.g. `params/camrl_nav.yaml`), in a learned policy's lookahead and on
+    /// every command, as the node applies them.
     #[arg(long, value_name = "FILE")]
     pub nav_params: Option<PathBuf>,
     /// Learned policies: the lookahead sees the simulator's exact next human states
@@ -66,20 +67,33 @@ pub struct PolicyArgs {
 
 impl PolicyArgs {
     /// Builds one instance of the policy (call once per worker thread).
+    /// With `--nav-params` a learned policy's lookahead also gets the node's limits (as
+    /// `camrl_nav` builds it), and every policy's commands go through the navigator's limiter.
     pub fn build(&self, cfg: &SimConfig) -> Result<Box<dyn RobotPolicy>> {
-        let policy = self.build_raw(cfg)?;
-        match &self.nav_params {
-            None => Ok(policy),
-            Some(path) => {
-                let nav = nav_config_from_params_file(path)?;
-                Ok(Box::new(Deployed::new(policy, &nav).with_context(
-                    || format!("the navigator limits of {}", path.display()),
-                )?))
+        let nav = match &self.nav_params {
+            None => None,
+            Some(path) => Some(nav_config_from_params_file(path)?),
+        };
+        let limits = nav.as_ref().map(|n| VelocityLimits {
+            max_speed: n.max_speed,
+            max_accel: n.max_accel,
+        });
+        let policy = self.build_raw(cfg, limits)?;
+        match (&nav, &self.nav_params) {
+            (Some(nav), Some(path)) => {
+                Ok(Box::new(Deployed::new(policy, nav).with_context(|| {
+                    format!("the navigator limits of {}", path.display())
+                })?))
             }
+            _ => Ok(policy),
         }
     }
 
-    fn build_raw(&self, cfg: &SimConfig) -> Result<Box<dyn RobotPolicy>> {
+    fn build_raw(
+        &self,
+        cfg: &SimConfig,
+        limits: Option<VelocityLimits>,
+    ) -> Result<Box<dyn RobotPolicy>> {
         match self.policy.as_str() {
             "orca" => {
                 let params = OrcaParams {
@@ -101,6 +115,7 @@ impl PolicyArgs {
                 if self.no_value_after_terminal {
                     policy.set_value_after_terminal(false);
                 }
+                policy.set_robot_limits(limits)?;
                 let kind = serde_json::to_value(meta.architecture)?
                     .as_str()
                     .unwrap_or_default()

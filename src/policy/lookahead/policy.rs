@@ -151,6 +151,14 @@ impl LookaheadPolicy {
         self.engine.set_value_after_terminal(on);
     }
 
+    /// Sets [`LookaheadConfig::robot_limits`] (the base's speed and acceleration limits).
+    pub fn set_robot_limits(
+        &mut self,
+        limits: Option<super::VelocityLimits>,
+    ) -> Result<(), LookaheadConfigError> {
+        self.engine.set_robot_limits(limits)
+    }
+
     /// The exploration rate ε.
     pub fn epsilon(&self) -> f64 {
         self.epsilon

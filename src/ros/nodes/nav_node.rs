@@ -58,7 +58,9 @@ use super::nav_control::{
     CmdVelPublisher, Control, Event, Identity, LogThrottle, Outputs, LOG_PERIOD,
 };
 use crate::nav::{ConfigError, InputKind, Navigator};
-use crate::policy::{load_policy, LoadPolicyError, LookaheadConfigError, ModelError};
+use crate::policy::{
+    load_policy, LoadPolicyError, LookaheadConfigError, ModelError, VelocityLimits,
+};
 use crate::sim::{OrcaParams, OrcaRobot, Preset, RobotPolicy, SimConfig};
 
 /// The node's default base name.
@@ -215,9 +217,13 @@ impl NavNodeSetup {
 }
 
 /// The robot policy of `choice`: the model file's network in the one-step lookahead (with
-/// the reward of the preset it was trained on), or ORCA (RVO2 parameters of the `paper`
-/// preset, no safety space).
-pub fn build_policy(choice: &NavPolicyChoice) -> Result<Box<dyn RobotPolicy>, NavNodeError> {
+/// the lookahead the file records, and `nav`'s speed and acceleration limits, so that it only
+/// proposes velocities the base can reach), or ORCA (RVO2 parameters of the `paper` preset,
+/// no safety space).
+pub fn build_policy(
+    choice: &NavPolicyChoice,
+    nav: &crate::nav::NavConfig,
+) -> Result<Box<dyn RobotPolicy>, NavNodeError> {
     match choice {
         NavPolicyChoice::Orca => {
             let orca = SimConfig::preset(Preset::Paper).orca;
@@ -226,12 +232,15 @@ pub fn build_policy(choice: &NavPolicyChoice) -> Result<Box<dyn RobotPolicy>, Na
                 ..orca
             })))
         }
-        NavPolicyChoice::Learned { model_path } => learned_policy(model_path),
+        NavPolicyChoice::Learned { model_path } => learned_policy(model_path, nav),
     }
 }
 
-fn learned_policy(path: &Path) -> Result<Box<dyn RobotPolicy>, NavNodeError> {
-    let (policy, meta) = load_policy(path).map_err(|e| match e {
+fn learned_policy(
+    path: &Path,
+    nav: &crate::nav::NavConfig,
+) -> Result<Box<dyn RobotPolicy>, NavNodeError> {
+    let (mut policy, meta) = load_policy(path).map_err(|e| match e {
         LoadPolicyError::Lookahead { source, .. } => NavNodeError::Lookahead(source),
         LoadPolicyError::Model(e) => NavNodeError::Model(e),
     })?;
@@ -246,6 +255,12 @@ fn learned_policy(path: &Path) -> Result<Box<dyn RobotPolicy>, NavNodeError> {
         meta.rl_episodes,
         meta.git_commit
     );
+    policy
+        .set_robot_limits(Some(VelocityLimits {
+            max_speed: nav.max_speed,
+            max_accel: nav.max_accel,
+        }))
+        .map_err(NavNodeError::Lookahead)?;
     Ok(Box::new(policy))
 }
 
@@ -273,7 +288,7 @@ impl NavNode {
     /// Builds the configured policy and starts the node on `context`. Call from inside a
     /// tokio runtime (multi-threaded: the tasks must run while the caller waits).
     pub fn start(context: &Context, setup: NavNodeSetup) -> Result<NavNode, NavNodeError> {
-        let policy = build_policy(&setup.config.policy)?;
+        let policy = build_policy(&setup.config.policy, &setup.config.nav)?;
         Self::start_with_policy(context, setup, policy)
     }
 
