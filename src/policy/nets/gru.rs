@@ -28,7 +28,6 @@ use tch::{nn, Kind, Tensor};
 mod backward;
 mod fused;
 
-pub(crate) use backward::{add_grad_rows, ensure_grads, grad_of};
 pub use backward::{BiGruTape, CellTape};
 pub(crate) use fused::{buffer, exp_impl, host, host_mut, madd, with_best_simd};
 pub use fused::{exp_f32, sigmoid_f32, tanh_f32, GruScratch};

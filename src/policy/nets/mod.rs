@@ -7,6 +7,7 @@
 //!   decreasing distance (closest last); padded slots are zeros;
 //! - `mask`: `[B, N]`, 1.0 for a real human, 0.0 for padding. `N` may be 0.
 
+pub(crate) mod backward;
 pub mod cadrl;
 pub mod cam_rl;
 pub mod gru;

@@ -20,79 +20,21 @@
 //! the crowd branch's parameters are not touched (autograd leaves them alone too), nor W_hh
 //! with N = 1.
 
+use super::super::backward::{ensure_grads, mse_grad, sized, DenseLayers, MlpTape};
 use super::super::gru::{
-    add_grad_rows, buffer, ensure_grads, exp_impl, grad_of, host, host_mut, madd, with_best_simd,
-    BiGruTape, CellTape,
+    buffer, exp_impl, host, host_mut, madd, with_best_simd, BiGruTape, CellTape,
 };
 use super::{CamRl, Mlp};
 use crate::policy::nets::StateBatch;
 use tch::{Device, Kind, TchError, Tensor};
 
-/// What an [`Mlp`]'s training forward keeps, and its backward's buffers.
-#[derive(Debug, Default)]
-struct MlpTape {
-    /// Each layer's output `[M, out]` (after its ReLU).
-    outs: Vec<Option<Tensor>>,
-    /// Each layer's input gradient `[M, in]`.
-    grads: Vec<Option<Tensor>>,
-}
-
-impl Mlp {
-    /// `[M, in]` → `[M, out]` as [`Mlp::forward`], keeping every layer's output in `tape`.
-    fn forward_train(&self, x: &Tensor, tape: &mut MlpTape) -> Result<Tensor, TchError> {
-        let last = self.layers.len().saturating_sub(1);
-        let m = x.size()[0];
-        tape.outs.resize_with(self.layers.len(), || None);
-        let mut input = x.shallow_clone();
-        for (i, (w, b)) in self.layers.iter().enumerate() {
-            let out = buffer(&mut tape.outs[i], &[m, w.size()[0]])?;
-            let _ = b.f_addmm_out(out, &input, &w.f_tr()?)?;
-            if i < last {
-                let _ = out.shallow_clone().f_relu_()?;
-            }
-            input = out.shallow_clone();
-        }
-        Ok(input)
+impl DenseLayers for Mlp {
+    fn dense_layers(&self) -> Option<Vec<(&Tensor, &Tensor)>> {
+        Some(self.layers.iter().map(|(w, b)| (w, b)).collect())
     }
 
-    /// ∂L/∂x `[M, in]` from `dy` = ∂L/∂y `[M, out]` of the last [`Mlp::forward_train`] on
-    /// `x`, accumulating every layer's weight and bias gradient.
-    fn backward_train(
-        &self,
-        x: &Tensor,
-        tape: &mut MlpTape,
-        dy: &Tensor,
-    ) -> Result<Tensor, TchError> {
-        let m = x.size()[0];
-        tape.grads.resize_with(self.layers.len(), || None);
-        let mut dy = dy.shallow_clone();
-        let mut buf = Vec::new();
-        for i in (0..self.layers.len()).rev() {
-            let (w, b) = &self.layers[i];
-            let input = match i {
-                0 => x.shallow_clone(),
-                _ => tape.outs[i - 1]
-                    .as_ref()
-                    .ok_or_else(|| TchError::Shape("Mlp::backward_train: no tape".into()))?
-                    .shallow_clone(),
-            };
-            let _ = grad_of(w)?.f_addmm_(&dy.f_tr()?, &input)?;
-            add_grad_rows(b, &dy)?;
-            let dx = buffer(&mut tape.grads[i], &[m, w.size()[1]])?;
-            let _ = dy.f_mm_out(dx, w)?;
-            if i > 0 {
-                // ReLU: no gradient where its output is 0 (as `threshold_backward`).
-                let a = host(&input, &mut buf)?;
-                // SAFETY: `dx` comes from `buffer`; the slice ends before the next op.
-                let g = unsafe { host_mut(dx)? };
-                // A select, not a conditional store, so that it vectorises.
-                for (g, a) in g.iter_mut().zip(a) {
-                    *g = if *a > 0.0 { *g } else { 0.0 };
-                }
-            }
-            dy = dx.shallow_clone();
-        }
-        Ok(dy)
+    fn relu_last(&self) -> bool {
+        false
     }
 }
 
@@ -121,6 +63,11 @@ pub(super) struct Train {
     dr_o: Vec<f32>,
     /// Copies of tensors that cannot be borrowed in place.
     copies: [Vec<f32>; 5],
+}
+
+/// The error of an MLP backward that was asked for its input gradient and gave none.
+fn no_grad() -> TchError {
+    TchError::Shape("MlpTape::backward: no input gradient".into())
 }
 
 /// The smallest Σ w (the tensor path's `clamp_min`).
@@ -228,12 +175,6 @@ fn kappa_backward<const FMA: bool>(
     }
 }
 
-/// A `Vec` resized to `len` elements (contents unspecified).
-fn sized(v: &mut Vec<f32>, len: usize) -> &mut [f32] {
-    v.resize(len, 0.0);
-    &mut v[..len]
-}
-
 impl CamRl {
     /// Every parameter that a step over `n` human slots touches: the Bi-GRU's and ψ_hr's
     /// only for n ≥ 1, W_hh only for n ≥ 2 (autograd leaves the others' gradients alone).
@@ -314,7 +255,7 @@ impl CamRl {
                 }
             }
             // 4. β, 5.–6. λ.
-            let beta_t = self.psi_hr.forward_train(&kappa_t, &mut tr.psi)?;
+            let beta_t = tr.psi.forward(&self.psi_hr, &kappa_t)?;
             let beta = host(&beta_t, c1)?;
             let kappa = host(&kappa_t, c2)?;
             let w = sized(&mut tr.w, n * b * f);
@@ -335,24 +276,13 @@ impl CamRl {
             }
         }
         // 7. V and the loss; ∂V = 2(V − y)/B.
-        let v_t = self.chi_v.forward_train(&joint_t, &mut tr.chi)?;
-        let v = host(&v_t, c3)?;
-        let y = host(targets, c4)?;
-        let dv_t = buffer(&mut tr.dv, &[b as i64, 1])?.shallow_clone();
-        let mut loss = 0.0f64;
-        {
-            // SAFETY: as above.
-            let dv = unsafe { host_mut(&dv_t)? };
-            let scale = 2.0 / b as f32;
-            for ((d, v), y) in dv.iter_mut().zip(v).zip(y) {
-                let e = v - y;
-                loss += f64::from(e) * f64::from(e);
-                *d = scale * e;
-            }
-        }
-        let loss = loss / b as f64;
+        let v_t = tr.chi.forward(&self.chi_v, &joint_t)?;
+        let (loss, dv_t) = mse_grad(&v_t, targets, &mut tr.dv, [&mut *c3, &mut *c4])?;
         // Backward: χ_v → ∂λ, ∂r_o.
-        let djoint_t = self.chi_v.backward_train(&joint_t, &mut tr.chi, &dv_t)?;
+        let djoint_t = tr
+            .chi
+            .backward(&self.chi_v, &joint_t, dv_t, true)?
+            .ok_or_else(no_grad)?;
         let djoint = host(&djoint_t, c3)?;
         let dr_o = sized(&mut tr.dr_o, b * f);
         for (dr, row) in dr_o.chunks_exact_mut(f).zip(djoint.chunks_exact(2 * f)) {
@@ -371,9 +301,10 @@ impl CamRl {
                 let ins = [&tr.w[..n * b * f], beta, total, joint_copy, djoint];
                 with_best_simd!(F => attention_backward::<F>(dims, ins, &mut scratch, dbeta, dkappa));
             }
-            let dk_psi_t = self
-                .psi_hr
-                .backward_train(&kappa_t, &mut tr.psi, &dbeta_t)?;
+            let dk_psi_t = tr
+                .psi
+                .backward(&self.psi_hr, &kappa_t, &dbeta_t, true)?
+                .ok_or_else(no_grad)?;
             let dk_psi = host(&dk_psi_t, c2)?;
             let dh_o = sized(&mut tr.dh_o, n * b * f);
             let ins = (

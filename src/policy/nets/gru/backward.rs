@@ -14,52 +14,10 @@
 //!
 //! The weight gradients are then a handful of large products over all steps at once.
 
+use super::super::backward::{add_grad, add_grad_rows, grad_of, sized};
 use super::fused::{buffer, host, host_mut, madd, sigmoid_impl, tanh_impl, with_best_simd};
 use super::{BiGru, ZeroStateGruCell};
-use tch::{Kind, TchError, Tensor};
-
-/// The gradient tensor of a parameter, which must already exist (see [`ensure_grads`]);
-/// in-place ops on it accumulate exactly as `backward()` does.
-pub(crate) fn grad_of(p: &Tensor) -> Result<Tensor, TchError> {
-    let g = p.f_grad()?;
-    if g.defined() {
-        Ok(g)
-    } else {
-        Err(TchError::Kind("grad_of: gradient not allocated".into()))
-    }
-}
-
-/// Gives every parameter of `params` without a gradient a zero one, as `backward()` would have
-/// allocated it (tch cannot set `.grad` directly, so this runs one tiny autograd pass of
-/// Σ 0·p; after the first training step the optimiser's `zero_grad` keeps them allocated).
-pub(crate) fn ensure_grads(params: &[&Tensor]) -> Result<(), TchError> {
-    let missing: Vec<&Tensor> = params
-        .iter()
-        .copied()
-        .filter(|p| !p.grad().defined())
-        .collect();
-    if missing.is_empty() {
-        return Ok(());
-    }
-    tch::with_grad(|| {
-        let terms = missing
-            .iter()
-            .map(|p| p.f_mul_scalar(0.0)?.f_sum(Kind::Float))
-            .collect::<Result<Vec<_>, _>>()?;
-        Tensor::f_stack(&terms, 0)?.f_sum(Kind::Float)?.f_backward()
-    })
-}
-
-/// `grad(p) += x` for a small `x` of `p`'s shape.
-pub(crate) fn add_grad(p: &Tensor, x: &Tensor) -> Result<(), TchError> {
-    let _ = grad_of(p)?.f_add_(x)?;
-    Ok(())
-}
-
-/// `grad(p) += Σ_rows x` (a bias gradient from the `[M, out]` gradient of a layer's output).
-pub(crate) fn add_grad_rows(p: &Tensor, x: &Tensor) -> Result<(), TchError> {
-    add_grad(p, &x.f_sum_dim_intlist(0, false, Kind::Float)?)
-}
+use tch::{TchError, Tensor};
 
 /// What [`BiGru::forward_train`] keeps for [`BiGru::backward_train`], plus the backward's
 /// buffers (persistent between calls: no large allocation per step).
@@ -257,12 +215,6 @@ fn gates_mut(row: &mut [f32], h: usize) -> [&mut [f32]; 3] {
     [r, &mut z[..h], &mut n[..h]]
 }
 
-/// A `Vec` resized (not shrunk) to `len` elements, contents unspecified.
-fn sized(v: &mut Vec<f32>, len: usize) -> &mut [f32] {
-    v.resize(len, 0.0);
-    &mut v[..len]
-}
-
 impl BiGru {
     /// Training forward of `humans` `[B, N, input]` (the [`super::super::StateBatch`] layout,
     /// f32) with `mask` `[B, N]` (`None`: no padding): fills `tape`, whose `out` is then h_o
@@ -335,7 +287,7 @@ impl BiGru {
 
     /// Backward of the last [`BiGru::forward_train`]: `d_out` `[N·B, 2H]` = ∂L/∂h_o;
     /// accumulates into the gradients of all eight parameters (they must exist, see
-    /// [`ensure_grads`]). Call under `tch::no_grad`.
+    /// [`ensure_grads`](super::super::backward::ensure_grads)). Call under `tch::no_grad`.
     pub fn backward_train(&self, tape: &mut BiGruTape, d_out: &[f32]) -> Result<(), TchError> {
         let (b, n, h) = (tape.b, tape.n, self.hidden as usize);
         let dims = Dims { b, n, h };
