@@ -532,7 +532,7 @@ fn sgd_step(
     targets: &Tensor,
 ) -> f64 {
     opt.zero_grad();
-    // The network's fused step where it has one (CAM-RL), else autograd below; a failed fused
+    // The network's fused step where it has one (CAM-RL, SARL), else autograd below; a failed fused
     // step may leave partial gradients, so autograd then starts from zero again.
     match model.net().mse_backward(batch, targets) {
         Some(Ok(loss)) => {

@@ -41,6 +41,19 @@ impl Mlp {
     }
 }
 
+impl super::backward::DenseLayers for Mlp {
+    fn dense_layers(&self) -> Option<Vec<(&Tensor, &Tensor)>> {
+        self.layers
+            .iter()
+            .map(|l| Some((&l.ws, l.bs.as_ref()?)))
+            .collect()
+    }
+
+    fn relu_last(&self) -> bool {
+        self.relu_last
+    }
+}
+
 impl nn::Module for Mlp {
     fn forward(&self, xs: &Tensor) -> Tensor {
         let last = self.layers.len().saturating_sub(1);

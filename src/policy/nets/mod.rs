@@ -69,7 +69,8 @@ pub trait ValueNet: Send {
     /// **accumulated** into every parameter's `.grad()` exactly as `loss.backward()` would
     /// (call the optimiser's `zero_grad` first, as for autograd). `None`: not available for
     /// this network or input; the caller then runs autograd. Faster than autograd because the
-    /// backward is written by hand (CAM-RL: `cam_rl/backward.rs`).
+    /// backward is written by hand (CAM-RL: `cam_rl/backward.rs`, SARL: `sarl/backward.rs`;
+    /// shared pieces in `backward.rs`).
     fn mse_backward(
         &self,
         _batch: &StateBatch,

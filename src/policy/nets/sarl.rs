@@ -11,12 +11,18 @@
 //! 6. V = MLP([δr ; crowd]) 55→150→100→100→1.
 //!
 //! Every step is symmetric in the humans, so the value does not depend on their order.
+//!
+//! Training: [`ValueNet::mse_backward`] is a fused step with a hand-derived backward
+//! (`sarl/backward.rs`), held to autograd by its unit tests.
 
 use super::mlp::{layer_dims, masked_mean, masked_softmax, robot_human_pairs, Mlp};
 use super::{NetKind, StateBatch, ValueNet, HUMAN_DIM, ROBOT_DIM};
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
 use tch::nn::{self, Module};
-use tch::{Kind, Tensor};
+use tch::{Kind, TchError, Tensor};
+
+mod backward;
 
 /// SARL dimensions (DESIGN §4; the CrowdNav defaults).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -60,6 +66,8 @@ pub struct Sarl {
     value: Mlp,
     crowd_dim: i64,
     with_global_state: bool,
+    /// Tape and buffers of the fused training step (`sarl/backward.rs`), reused between calls.
+    train: RefCell<backward::Train>,
 }
 
 impl Sarl {
@@ -93,6 +101,7 @@ impl Sarl {
             ),
             crowd_dim,
             with_global_state: cfg.with_global_state,
+            train: RefCell::new(backward::Train::default()),
         }
     }
 
@@ -142,6 +151,12 @@ impl ValueNet for Sarl {
     fn forward_with_attention(&self, batch: &StateBatch) -> (Tensor, Option<Tensor>) {
         let (values, weights) = self.values_and_weights(batch);
         (values, Some(weights))
+    }
+
+    /// The fused training step (`sarl/backward.rs`) on the CPU; `None` (autograd) for
+    /// anything it does not cover.
+    fn mse_backward(&self, batch: &StateBatch, targets: &Tensor) -> Option<Result<f64, TchError>> {
+        self.fused_mse_backward(batch, targets)
     }
 }
 
