@@ -295,6 +295,10 @@ impl ValueNet for ValueModel {
         self.net.forward_with_attention(batch)
     }
 
+    fn forward_unfused(&self, batch: &StateBatch) -> Tensor {
+        self.net.forward_unfused(batch)
+    }
+
     fn mse_backward(
         &self,
         batch: &StateBatch,

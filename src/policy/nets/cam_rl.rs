@@ -326,6 +326,11 @@ impl ValueNet for CamRl {
         self.run(batch, true)
     }
 
+    /// The tensor path (`CamRl::evaluate`), also under `tch::no_grad`.
+    fn forward_unfused(&self, batch: &StateBatch) -> Tensor {
+        self.evaluate(batch, false).0
+    }
+
     /// The fused training step (`cam_rl/backward.rs`) for per-feature attention on the CPU;
     /// `None` (autograd) for the scalar ablation and anything else it does not cover.
     fn mse_backward(&self, batch: &StateBatch, targets: &Tensor) -> Option<Result<f64, TchError>> {

@@ -64,6 +64,12 @@ pub trait ValueNet: Send {
     fn forward_with_attention(&self, batch: &StateBatch) -> (Tensor, Option<Tensor>) {
         (self.forward(batch), None)
     }
+    /// Values `[B]` computed with plain tch ops only, whatever the grad mode: what
+    /// [`ValueNet::forward`] computes, without the fused no-grad path of networks that have one
+    /// (CAM-RL's `CamRl::infer`). The yardstick of `camrl bench`; the default is `forward`.
+    fn forward_unfused(&self, batch: &StateBatch) -> Tensor {
+        self.forward(batch)
+    }
     /// A fused training step, where the network has one: the loss mean((V − targets)²) of
     /// the batch (`targets` `[B]`, V = [`ValueNet::forward`]) with its gradient
     /// **accumulated** into every parameter's `.grad()` exactly as `loss.backward()` would
