@@ -7,6 +7,7 @@
 //!   decreasing distance (closest last); padded slots are zeros;
 //! - `mask`: `[B, N]`, 1.0 for a real human, 0.0 for padding. `N` may be 0.
 
+pub(crate) mod backward;
 pub mod cadrl;
 pub mod cam_rl;
 pub mod gru;
@@ -63,12 +64,19 @@ pub trait ValueNet: Send {
     fn forward_with_attention(&self, batch: &StateBatch) -> (Tensor, Option<Tensor>) {
         (self.forward(batch), None)
     }
+    /// Values `[B]` computed with plain tch ops only, whatever the grad mode: what
+    /// [`ValueNet::forward`] computes, without the fused no-grad path of networks that have one
+    /// (CAM-RL's `CamRl::infer`). The yardstick of `camrl bench`; the default is `forward`.
+    fn forward_unfused(&self, batch: &StateBatch) -> Tensor {
+        self.forward(batch)
+    }
     /// A fused training step, where the network has one: the loss mean((V − targets)²) of
     /// the batch (`targets` `[B]`, V = [`ValueNet::forward`]) with its gradient
     /// **accumulated** into every parameter's `.grad()` exactly as `loss.backward()` would
     /// (call the optimiser's `zero_grad` first, as for autograd). `None`: not available for
     /// this network or input; the caller then runs autograd. Faster than autograd because the
-    /// backward is written by hand (CAM-RL: `cam_rl/backward.rs`).
+    /// backward is written by hand (CAM-RL: `cam_rl/backward.rs`, SARL: `sarl/backward.rs`;
+    /// shared pieces in `backward.rs`).
     fn mse_backward(
         &self,
         _batch: &StateBatch,
