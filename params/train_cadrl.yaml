@@ -18,6 +18,8 @@ batch_size: 100
 memory_capacity: 100000
 optimizer: sgd
 momentum: 0.9
+# recipe: clip the gradient norm (the ReLU MLPs diverge at lr 0.01 on 16 m crossings without it).
+max_grad_norm: 10.0
 checkpoint_interval: 100
 imitation:
   episodes: 3000

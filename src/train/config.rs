@@ -178,6 +178,10 @@ pub struct TrainConfig {
     pub optimizer: OptimizerKind,
     /// SGD momentum (default: `0.9`).
     pub momentum: f64,
+    /// Clip the gradients' joint L2 norm to this before each step (default: none, as the
+    /// paper). The baselines' ReLU MLPs diverge at the imitation lr 0.01 on the paper preset's
+    /// 16 m scale without it (docs/training.md).
+    pub max_grad_norm: Option<f64>,
     /// Write a checkpoint every this many RL episodes (default: `100`).
     pub checkpoint_interval: usize,
     /// Imitation phase.
@@ -204,6 +208,7 @@ impl Default for TrainConfig {
             memory_capacity: 100_000,
             optimizer: OptimizerKind::Sgd,
             momentum: 0.9,
+            max_grad_norm: None,
             checkpoint_interval: 100,
             imitation: ImitationConfig::default(),
             rl: RlConfig::default(),
@@ -325,6 +330,9 @@ impl TrainConfig {
             (0.0..1.0).contains(&self.momentum),
             "[0, 1)",
         )?;
+        if let Some(m) = self.max_grad_norm {
+            check("max_grad_norm", m, m.is_finite() && m > 0.0, "> 0")?;
+        }
         check(
             "checkpoint_interval",
             self.checkpoint_interval as f64,

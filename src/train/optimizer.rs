@@ -57,6 +57,31 @@ impl Optimizer {
         self.lr = lr;
     }
 
+    /// Scales every gradient down so that their joint L2 norm is at most `max_norm`
+    /// (PyTorch's `clip_grad_norm_`); returns the norm before clipping.
+    pub fn clip_grad_norm(&mut self, max_norm: f64) -> f64 {
+        let total: f64 = self
+            .params
+            .iter()
+            .map(|(_, p)| p.grad())
+            .filter(Tensor::defined)
+            .map(|g| g.square().sum(tch::Kind::Double).double_value(&[]))
+            .sum::<f64>()
+            .sqrt();
+        if total.is_finite() && total > max_norm {
+            let scale = max_norm / (total + 1e-6);
+            tch::no_grad(|| {
+                for (_, p) in &self.params {
+                    let mut g = p.grad();
+                    if g.defined() {
+                        let _ = g.g_mul_scalar_(scale);
+                    }
+                }
+            });
+        }
+        total
+    }
+
     /// Clears every gradient.
     pub fn zero_grad(&mut self) {
         for (_, p) in &mut self.params {

@@ -490,7 +490,7 @@ fn imitation_epoch(
     let mut count = 0;
     for chunk in order.chunks(cfg.batch_size) {
         let (batch, targets) = memory.gather(&Tensor::from_slice(chunk));
-        total += sgd_step(model, opt, &batch, &targets);
+        total += sgd_step(model, opt, &batch, &targets, cfg.max_grad_norm);
         count += 1;
     }
     if count == 0 {
@@ -514,7 +514,7 @@ fn update(
         let Some((batch, targets)) = memory.sample(cfg.batch_size, rng) else {
             break;
         };
-        total += sgd_step(model, opt, &batch, &targets);
+        total += sgd_step(model, opt, &batch, &targets, cfg.max_grad_norm);
         count += 1;
     }
     if count == 0 {
@@ -530,12 +530,16 @@ fn sgd_step(
     opt: &mut Optimizer,
     batch: &crate::policy::nets::StateBatch,
     targets: &Tensor,
+    max_grad_norm: Option<f64>,
 ) -> f64 {
     opt.zero_grad();
     // The network's fused step where it has one (CAM-RL, SARL), else autograd below; a failed fused
     // step may leave partial gradients, so autograd then starts from zero again.
     match model.net().mse_backward(batch, targets) {
         Some(Ok(loss)) => {
+            if let Some(max) = max_grad_norm {
+                opt.clip_grad_norm(max);
+            }
             opt.step();
             return loss;
         }
@@ -545,6 +549,9 @@ fn sgd_step(
     let values = model.net().forward(batch);
     let loss = (values - targets).square().mean(Kind::Float);
     loss.backward();
+    if let Some(max) = max_grad_norm {
+        opt.clip_grad_norm(max);
+    }
     opt.step();
     loss.double_value(&[])
 }
@@ -635,4 +642,42 @@ fn progress_bar(show: bool, len: usize, what: &str) -> ProgressBar {
     );
     b.set_prefix(what.to_string());
     b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::policy::nets::NetKind;
+
+    #[test]
+    fn every_architecture_imitates_with_a_finite_falling_loss() {
+        for kind in [
+            NetKind::CamRl,
+            NetKind::Sarl,
+            NetKind::LstmRl,
+            NetKind::Cadrl,
+        ] {
+            let dir = tempfile::tempdir().unwrap();
+            // The baselines clip the gradient norm, as their shipped configs do (without it
+            // their ReLU MLPs diverge at the imitation lr 0.01 on 16 m crossings).
+            let mut cfg = TrainConfig {
+                model: kind,
+                output_dir: dir.path().to_path_buf(),
+                humans: 5,
+                max_grad_norm: (kind != NetKind::CamRl).then_some(10.0),
+                ..TrainConfig::default()
+            };
+            cfg.imitation.episodes = 30;
+            cfg.imitation.epochs = 4;
+            cfg.rl.episodes = 0;
+            cfg.rl.validation_cases = 0;
+            let s = train(&cfg, &RunOptions::default()).unwrap();
+            let (first, last) = s.imitation_loss.unwrap();
+            assert!(
+                first.is_finite() && last.is_finite(),
+                "{kind:?}: {first} → {last}"
+            );
+            assert!(last < first, "{kind:?}: {first} → {last}");
+        }
+    }
 }
