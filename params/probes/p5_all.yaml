@@ -1,4 +1,4 @@
-# RL probe (issue 10): ~1 000 RL episodes from the shipped imitation model, 300 validation
+# RL probe (issue 10): ~1 000 RL episodes from the imitation model, 300 validation
 # cases every 500 episodes. All five changes together (the candidate recipe).
 name: p5_all
 model: cam_rl
@@ -8,7 +8,7 @@ preset: paper
 seed: 0
 output_dir: runs/probes
 imitation:
-  from_model: models/cam_rl.safetensors
+  from_model: models/imitation/cam_rl_il.safetensors
 train_sim:
   time_limit: 60
   discomfort_time_scaled: true

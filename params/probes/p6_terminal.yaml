@@ -1,4 +1,4 @@
-# RL probe (issue 10): ~1 000 RL episodes from the shipped imitation model, 300 validation
+# RL probe (issue 10): ~1 000 RL episodes from the imitation model, 300 validation
 # cases every 500 episodes. Cause 6 (found here): the lookahead scores a predicted collision
 # or goal by its reward alone, without gamma-bar * V of the state after it.
 name: p6_terminal
@@ -9,7 +9,7 @@ preset: paper
 seed: 0
 output_dir: runs/probes
 imitation:
-  from_model: models/cam_rl.safetensors
+  from_model: models/imitation/cam_rl_il.safetensors
 rl:
   episodes: 1000
   validation_interval: 500

@@ -1,4 +1,4 @@
-# RL probe (issue 10): ~1 000 RL episodes from the shipped imitation model, 300 validation
+# RL probe (issue 10): ~1 000 RL episodes from the imitation model, 300 validation
 # cases every 500 episodes. Terminal-aware lookahead and a constant, low exploration rate
 # (epsilon 0.1 from the start instead of 0.5 -> 0.1): the episodes stay near the policy's own
 # crossings, most of them reach the goal within 30 s.
@@ -10,7 +10,7 @@ preset: paper
 seed: 0
 output_dir: runs/probes
 imitation:
-  from_model: models/cam_rl.safetensors
+  from_model: models/imitation/cam_rl_il.safetensors
 rl:
   episodes: 1000
   epsilon_start: 0.1

@@ -1,4 +1,4 @@
-# RL probe (issue 10): ~1 000 RL episodes from the shipped imitation model, 300 validation
+# RL probe (issue 10): ~1 000 RL episodes from the imitation model, 300 validation
 # cases every 500 episodes. p7 plus the simulator's forecast in the sampling lookahead
 # (CrowdNav's query_env) and timed-out episodes stored with a bootstrapped last target.
 name: p8_low_eps_forecast
@@ -9,7 +9,7 @@ preset: paper
 seed: 0
 output_dir: runs/probes
 imitation:
-  from_model: models/cam_rl.safetensors
+  from_model: models/imitation/cam_rl_il.safetensors
 rl:
   episodes: 1000
   epsilon_start: 0.1

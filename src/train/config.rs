@@ -33,6 +33,10 @@ pub struct ImitationConfig {
     /// still collected (they fill the replay memory as in a full run), the epochs are skipped
     /// (default: none). For RL probes from one imitation model.
     pub from_model: Option<PathBuf>,
+    /// Pass the ORCA demonstrator's commands through the top-level `robot_limits` (default:
+    /// `false`: the demonstrator changes velocity instantly), so the demonstrations show
+    /// the robot as deployed.
+    pub limited_demonstrator: bool,
 }
 
 impl Default for ImitationConfig {
@@ -43,6 +47,7 @@ impl Default for ImitationConfig {
             learning_rate: 0.01,
             safety_space: 0.15,
             from_model: None,
+            limited_demonstrator: false,
         }
     }
 }
@@ -388,6 +393,13 @@ impl TrainConfig {
                 f.is_finite() && f >= 1.0,
                 ">= 1",
             )?;
+        }
+        if self.imitation.limited_demonstrator && self.robot_limits.is_none() {
+            return Err(ConfigError::OutOfRange {
+                name: "imitation.limited_demonstrator",
+                value: 1.0,
+                rule: "needs robot_limits",
+            });
         }
         if let Some(l) = &self.robot_limits {
             l.validate().map_err(|_| ConfigError::OutOfRange {

@@ -4,7 +4,12 @@
 use super::config::TrainConfig;
 use super::explorer::{return_targets, sample_episode};
 use super::replay::ReplayMemory;
-use crate::sim::{case_seed, scenario, OrcaParams, OrcaRobot, Outcome, Phase};
+use crate::geometry::{limit_velocity, Vec2};
+use crate::policy::VelocityLimits;
+use crate::sim::{
+    case_seed, scenario, Observation, OrcaParams, OrcaRobot, Outcome, Phase, PolicyError,
+    RobotPolicy,
+};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
@@ -42,7 +47,12 @@ pub fn collect_demonstrations(
     std::thread::scope(|s| {
         for _ in 0..threads.max(1) {
             s.spawn(|| {
-                let mut robot = OrcaRobot::new(params);
+                let mut robot = Limited {
+                    inner: OrcaRobot::new(params),
+                    limits: cfg
+                        .robot_limits
+                        .filter(|_| cfg.imitation.limited_demonstrator),
+                };
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     if i >= n {
@@ -91,4 +101,70 @@ pub fn collect_demonstrations(
         memory.push(&ep.states, &return_targets(&ep.rewards, discount));
     }
     Ok(stats)
+}
+
+/// The demonstrator, its commands within the base's limits when it has them (the node's rule:
+/// the reference is the current velocity, which in the simulator is the last command).
+struct Limited {
+    inner: OrcaRobot,
+    limits: Option<VelocityLimits>,
+}
+
+impl RobotPolicy for Limited {
+    fn name(&self) -> String {
+        self.inner.name()
+    }
+
+    fn act(&mut self, obs: &Observation<'_>) -> Result<Vec2, PolicyError> {
+        let v = self.inner.act(obs)?;
+        Ok(match self.limits {
+            Some(l) => limit_velocity(
+                v,
+                obs.robot.velocity,
+                l.max_speed,
+                l.max_accel * obs.time_step,
+            ),
+            None => v,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::AgentState;
+
+    #[test]
+    fn the_limited_demonstrator_keeps_the_limits_and_the_free_one_does_not() {
+        let limits = VelocityLimits {
+            max_speed: 1.0,
+            max_accel: 2.0,
+        };
+        let robot = AgentState {
+            position: Vec2::zeros(),
+            velocity: Vec2::new(-1.0, 0.0),
+            radius: 0.3,
+            goal: Vec2::new(10.0, 0.0),
+            v_pref: 1.0,
+            heading: 0.0,
+        };
+        let obs = Observation {
+            robot: &robot,
+            humans: &[],
+            time: 0.0,
+            time_step: 0.25,
+            next_humans: None,
+        };
+        let mut free = Limited {
+            inner: OrcaRobot::new(OrcaParams::default()),
+            limits: None,
+        };
+        let mut limited = Limited {
+            inner: OrcaRobot::new(OrcaParams::default()),
+            limits: Some(limits),
+        };
+        // Reversing from −1 m/s to +1 m/s: instantly when free, 0.5 m/s per step when limited.
+        assert!((free.act(&obs).unwrap() - Vec2::new(1.0, 0.0)).norm() < 1e-9);
+        assert!((limited.act(&obs).unwrap() - Vec2::new(-0.5, 0.0)).norm() < 1e-9);
+    }
 }
