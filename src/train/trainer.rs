@@ -436,17 +436,7 @@ fn record_validation(
         m.collision_rate,
         m.timeout_rate
     );
-    csv.write(&LogRow {
-        phase: "val".into(),
-        episode,
-        success: Some(m.success_rate),
-        collision: Some(m.collision_rate),
-        timeout: Some(m.timeout_rate),
-        reward: Some(m.mean_return),
-        mean_time: m.mean_time,
-        elapsed_s,
-        ..Default::default()
-    })?;
+    csv.write(&validation_row("val", episode, m, elapsed_s))?;
     progress.last_validation = serde_json::to_value(m).ok();
     let better = progress
         .best_validation
@@ -455,6 +445,21 @@ fn record_validation(
         progress.best_validation = Some((m.success_rate, episode));
     }
     Ok(better)
+}
+
+/// The log row of a validation (`phase` `val` or `val_forecast`).
+fn validation_row(phase: &str, episode: usize, m: &Metrics, elapsed_s: f64) -> LogRow {
+    LogRow {
+        phase: phase.into(),
+        episode,
+        success: Some(m.success_rate),
+        collision: Some(m.collision_rate),
+        timeout: Some(m.timeout_rate),
+        reward: Some(m.mean_return),
+        mean_time: m.mean_time,
+        elapsed_s,
+        ..Default::default()
+    }
 }
 
 /// Saves `model` with metadata describing the current progress and last validation.
@@ -575,17 +580,7 @@ fn validate_both(
             m.collision_rate,
             m.timeout_rate
         );
-        csv.write(&LogRow {
-            phase: "val_forecast".into(),
-            episode,
-            success: Some(m.success_rate),
-            collision: Some(m.collision_rate),
-            timeout: Some(m.timeout_rate),
-            reward: Some(m.mean_return),
-            mean_time: m.mean_time,
-            elapsed_s,
-            ..Default::default()
-        })?;
+        csv.write(&validation_row("val_forecast", episode, &m, elapsed_s))?;
     }
     let deployed = LookaheadConfig {
         humans: HumanPrediction::ConstantVelocity,
