@@ -19,6 +19,7 @@ batch_size: 100
 memory_capacity: 100000
 optimizer: sgd
 momentum: 0.9
+max_grad_norm: 10.0
 checkpoint_interval: 100
 imitation:
   episodes: 3000
