@@ -234,6 +234,11 @@ impl Lookahead {
         self.config.value_after_terminal = on;
     }
 
+    /// Sets the reward's [`RewardConfig::goal_first`].
+    pub fn set_goal_first(&mut self, on: bool) {
+        self.config.reward.goal_first = on;
+    }
+
     /// Sets [`LookaheadConfig::robot_limits`] (validated: finite, positive).
     pub fn set_robot_limits(
         &mut self,

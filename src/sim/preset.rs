@@ -130,6 +130,12 @@ pub struct RewardConfig {
     /// per step, as printed; at Δt = 0.25 s one close step then costs as much as a collision).
     #[serde(default)]
     pub discomfort_time_scaled: bool,
+    /// `paper` only: a step that reaches the goal without contact earns `success_reward` even
+    /// with a human within the discomfort distance, as in CrowdNav's and CADRL's reward that
+    /// the paper says it follows (default: `false`: eq. 5's printed order, discomfort first,
+    /// under which a goal beside a standing human is worth nothing).
+    #[serde(default)]
+    pub goal_first: bool,
 }
 
 /// Everything the simulator needs to build and step an episode.
@@ -193,6 +199,7 @@ impl SimConfig {
                     discomfort_dist: 0.2,
                     discomfort_factor: 0.5,
                     discomfort_time_scaled: false,
+                    goal_first: false,
                 },
                 orca: OrcaParams::default(),
                 social_force: SocialForceParams::default(),
@@ -217,6 +224,7 @@ impl SimConfig {
                     discomfort_dist: 0.2,
                     discomfort_factor: 0.5,
                     discomfort_time_scaled: false,
+                    goal_first: false,
                 },
                 orca: OrcaParams::default(),
                 social_force: SocialForceParams::default(),

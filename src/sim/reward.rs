@@ -31,6 +31,8 @@ pub fn step_reward(
         RewardKind::Paper => {
             if min_distance <= 0.0 {
                 cfg.collision_penalty
+            } else if cfg.goal_first && reached_goal {
+                cfg.success_reward
             } else if min_distance < cfg.discomfort_dist {
                 let scale = if cfg.discomfort_time_scaled {
                     time_step
@@ -101,6 +103,18 @@ mod tests {
         assert_eq!(step_reward(&c, 0.0, false, 0.25), -0.1);
         assert_eq!(step_reward(&c, 0.5, true, 0.25), 1.0);
         assert_eq!(step_reward(&c, 0.5, false, 0.25), 0.0);
+    }
+
+    #[test]
+    fn goal_first_pays_the_goal_beside_a_human_but_never_through_one() {
+        let c = RewardConfig {
+            goal_first: true,
+            ..paper()
+        };
+        assert_eq!(step_reward(&c, 0.1, true, 0.25), 1.0);
+        assert!(step_reward(&paper(), 0.1, true, 0.25) < 0.0);
+        assert_eq!(step_reward(&c, 0.0, true, 0.25), -0.1);
+        assert!((step_reward(&c, 0.1, false, 0.25) - (-0.05)).abs() < 1e-12);
     }
 
     #[test]

@@ -103,6 +103,9 @@ pub struct TrainSimConfig {
     pub discomfort_time_scaled: Option<bool>,
     /// Whether the humans react to the robot (default: the preset's, `false`).
     pub robot_visible: Option<bool>,
+    /// Eq. 5 with the goal before the discomfort branch (CrowdNav's order) (default: the
+    /// preset's, `false`: printed order).
+    pub goal_first: Option<bool>,
     /// Social Force speed cap as a multiple of v_pref (default: the preset's, `1.3`).
     pub social_force_max_speed_factor: Option<f64>,
 }
@@ -119,6 +122,9 @@ impl TrainSimConfig {
         }
         if let Some(v) = self.robot_visible {
             sim.robot_visible = v;
+        }
+        if let Some(g) = self.goal_first {
+            sim.reward.goal_first = g;
         }
         if let Some(f) = self.social_force_max_speed_factor {
             sim.social_force.max_speed_factor = f;

@@ -63,6 +63,10 @@ pub struct PolicyArgs {
     /// goal) by its reward alone, without γ̄·V of the state after it (overrides the model's).
     #[arg(long)]
     pub no_value_after_terminal: bool,
+    /// Learned policies: the lookahead pays the goal before the discomfort (CrowdNav's order
+    /// of eq. 5; overrides the model's).
+    #[arg(long)]
+    pub goal_first: bool,
 }
 
 impl PolicyArgs {
@@ -114,6 +118,9 @@ impl PolicyArgs {
                 }
                 if self.no_value_after_terminal {
                     policy.set_value_after_terminal(false);
+                }
+                if self.goal_first {
+                    policy.set_goal_first(true);
                 }
                 policy.set_robot_limits(limits)?;
                 let kind = serde_json::to_value(meta.architecture)?

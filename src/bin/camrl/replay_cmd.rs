@@ -279,6 +279,7 @@ pub fn run_replay(a: ReplayArgs) -> Result<()> {
         nav_params: None,
         forecast: false,
         no_value_after_terminal: false,
+        goal_first: false,
     };
     let sim_cfg = SimConfig::preset(preset);
     let policy = policy_args.build(&sim_cfg)?;

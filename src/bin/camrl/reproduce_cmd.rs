@@ -161,6 +161,7 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
         nav_params: None,
         forecast: false,
         no_value_after_terminal: false,
+        goal_first: false,
     }];
     // The reference row "what any policy could achieve here": only for an invisible robot,
     // whose crowd has a fixed future.
@@ -176,6 +177,7 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
             nav_params: None,
             forecast: false,
             no_value_after_terminal: false,
+            goal_first: false,
         });
     }
     let mut skipped = Vec::new();
@@ -189,6 +191,7 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
                 nav_params: None,
                 forecast: false,
                 no_value_after_terminal: false,
+                goal_first: false,
             });
         } else {
             skipped.push(name.to_string());

@@ -151,6 +151,11 @@ impl LookaheadPolicy {
         self.engine.set_value_after_terminal(on);
     }
 
+    /// Sets the lookahead reward's `goal_first` (CrowdNav's order of eq. 5).
+    pub fn set_goal_first(&mut self, on: bool) {
+        self.engine.set_goal_first(on);
+    }
+
     /// Sets [`LookaheadConfig::robot_limits`] (the base's speed and acceleration limits).
     pub fn set_robot_limits(
         &mut self,
