@@ -219,15 +219,13 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             .map_err(|e| TrainError::Model(e.to_string()))?;
         // The imitation model is validated (RL episode 0) and kept: the baseline RL must beat.
         if cfg.rl.validation_cases > 0 {
-            let m = validate_both(
+            validate_and_record(
                 cfg,
-                &val_sim,
-                &look,
-                &model,
+                (&val_sim, &look, &model),
                 &mut csv,
-                (progress.rl_episodes_done, elapsed(&started)),
+                &mut progress,
+                elapsed(&started),
             )?;
-            record_validation(&mut csv, &mut progress, &m, elapsed(&started))?;
             save_best(
                 &model,
                 &meta,
@@ -357,15 +355,14 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
         if progress.rl_episodes_done % cfg.rl.validation_interval == 0
             || progress.rl_episodes_done == cfg.rl.episodes
         {
-            let m = validate_both(
+            let (m, better) = validate_and_record(
                 cfg,
-                &val_sim,
-                &look,
-                &model,
+                (&val_sim, &look, &model),
                 &mut csv,
-                (progress.rl_episodes_done, elapsed(&started)),
+                &mut progress,
+                elapsed(&started),
             )?;
-            if record_validation(&mut csv, &mut progress, &m, elapsed(&started))? {
+            if better {
                 save_best(&model, &meta, &progress, &run_dir.join("best.safetensors"))?;
             }
             last_validation = Some(m);
@@ -561,17 +558,19 @@ fn sgd_step(
     loss.double_value(&[])
 }
 
-/// The validation that counts (humans at constant velocity, as deployed: it picks
-/// `best.safetensors`), returned; and when the model trains with the simulator's forecast, the
-/// same cases with it too (CrowdNav's test protocol), logged as `val_forecast`.
-fn validate_both(
+/// Validates `model` after `progress.rl_episodes_done` RL episodes and logs it: the validation
+/// that counts (humans at constant velocity, as deployed: it picks `best.safetensors`) through
+/// [`record_validation`], returned with whether it is the best so far; and when the model
+/// trains with the simulator's forecast, the same cases with it too (CrowdNav's test
+/// protocol), logged as `val_forecast`.
+fn validate_and_record(
     cfg: &TrainConfig,
-    sim: &SimConfig,
-    look: &LookaheadConfig,
-    model: &ValueModel,
+    (sim, look, model): (&SimConfig, &LookaheadConfig, &ValueModel),
     csv: &mut CsvLog,
-    (episode, elapsed_s): (usize, f64),
-) -> Result<Metrics, TrainError> {
+    progress: &mut Progress,
+    elapsed_s: f64,
+) -> Result<(Metrics, bool), TrainError> {
+    let episode = progress.rl_episodes_done;
     if look.humans == HumanPrediction::Simulator {
         let m = validate(cfg, sim, look, model)?;
         log::info!(
@@ -586,7 +585,9 @@ fn validate_both(
         humans: HumanPrediction::ConstantVelocity,
         ..look.clone()
     };
-    validate(cfg, sim, &deployed, model)
+    let m = validate(cfg, sim, &deployed, model)?;
+    let better = record_validation(csv, progress, &m, elapsed_s)?;
+    Ok((m, better))
 }
 
 /// Greedy episodes on the validation cases (seeds 0..n).
