@@ -43,7 +43,6 @@
 //!   `input_timeout`).
 
 mod config;
-mod deployed;
 mod error;
 mod goal;
 mod input;
@@ -54,7 +53,6 @@ mod tracking;
 mod watchdog;
 
 pub use config::NavConfig;
-pub use deployed::Deployed;
 pub use error::{ConfigError, InputKind, NavError};
 pub use goal::{goal_reached, is_new_goal, SAME_GOAL_DISTANCE};
 pub use input::{GoalInput, HumanTrack, HumansInput, OdomInput};

@@ -20,6 +20,7 @@
 //! Model files ([`ValueModel`]) hold a network's weights with its metadata.
 
 pub mod actions;
+pub mod limited;
 pub mod load;
 pub mod lookahead;
 pub mod model;
@@ -28,6 +29,7 @@ pub mod oracle;
 pub mod state;
 
 pub use actions::{Action, ActionSpace, ActionSpaceConfig, ActionSpaceError};
+pub use limited::Limited;
 pub use load::{load_policy, LoadPolicyError};
 pub use lookahead::{
     best_action, Decision, HumanPrediction, Lookahead, LookaheadConfig, LookaheadConfigError,

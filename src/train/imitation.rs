@@ -4,12 +4,8 @@
 use super::config::TrainConfig;
 use super::explorer::{return_targets, sample_episode};
 use super::replay::ReplayMemory;
-use crate::geometry::{limit_velocity, Vec2};
-use crate::policy::VelocityLimits;
-use crate::sim::{
-    case_seed, scenario, Observation, OrcaParams, OrcaRobot, Outcome, Phase, PolicyError,
-    RobotPolicy,
-};
+use crate::policy::Limited;
+use crate::sim::{case_seed, scenario, OrcaParams, OrcaRobot, Outcome, Phase, RobotPolicy};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
@@ -40,6 +36,10 @@ pub fn collect_demonstrations(
         safety_space: cfg.imitation.safety_space,
         ..sim.orca
     };
+    // The demonstrator as deployed, when asked: its commands within the base's limits.
+    let limits = cfg
+        .robot_limits
+        .filter(|_| cfg.imitation.limited_demonstrator);
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, crate::train::explorer::SampledEpisode)>> =
         Mutex::new(Vec::with_capacity(n));
@@ -47,11 +47,18 @@ pub fn collect_demonstrations(
     std::thread::scope(|s| {
         for _ in 0..threads.max(1) {
             s.spawn(|| {
-                let mut robot = Limited {
-                    inner: OrcaRobot::new(params),
-                    limits: cfg
-                        .robot_limits
-                        .filter(|_| cfg.imitation.limited_demonstrator),
+                let orca = OrcaRobot::new(params);
+                let mut robot: Box<dyn RobotPolicy> = match limits {
+                    None => Box::new(orca),
+                    Some(l) => match Limited::new(Box::new(orca), l) {
+                        Ok(limited) => Box::new(limited),
+                        Err(e) => {
+                            if let Ok(mut g) = failure.lock() {
+                                g.get_or_insert(format!("robot_limits: {e}"));
+                            }
+                            return;
+                        }
+                    },
                 };
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
@@ -60,7 +67,7 @@ pub fn collect_demonstrations(
                     }
                     let seed = case_seed(Phase::Train, i);
                     let mut world = scenario::generate(cfg.scenario, &sim, cfg.humans, seed);
-                    match sample_episode(&mut world, &sim, &mut robot, cfg.gamma) {
+                    match sample_episode(&mut world, &sim, robot.as_mut(), cfg.gamma) {
                         Ok(ep) => {
                             if let Ok(mut g) = results.lock() {
                                 g.push((i, ep));
@@ -101,70 +108,4 @@ pub fn collect_demonstrations(
         memory.push(&ep.states, &return_targets(&ep.rewards, discount));
     }
     Ok(stats)
-}
-
-/// The demonstrator, its commands within the base's limits when it has them (the node's rule:
-/// the reference is the current velocity, which in the simulator is the last command).
-struct Limited {
-    inner: OrcaRobot,
-    limits: Option<VelocityLimits>,
-}
-
-impl RobotPolicy for Limited {
-    fn name(&self) -> String {
-        self.inner.name()
-    }
-
-    fn act(&mut self, obs: &Observation<'_>) -> Result<Vec2, PolicyError> {
-        let v = self.inner.act(obs)?;
-        Ok(match self.limits {
-            Some(l) => limit_velocity(
-                v,
-                obs.robot.velocity,
-                l.max_speed,
-                l.max_accel * obs.time_step,
-            ),
-            None => v,
-        })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::sim::AgentState;
-
-    #[test]
-    fn the_limited_demonstrator_keeps_the_limits_and_the_free_one_does_not() {
-        let limits = VelocityLimits {
-            max_speed: 1.0,
-            max_accel: 2.0,
-        };
-        let robot = AgentState {
-            position: Vec2::zeros(),
-            velocity: Vec2::new(-1.0, 0.0),
-            radius: 0.3,
-            goal: Vec2::new(10.0, 0.0),
-            v_pref: 1.0,
-            heading: 0.0,
-        };
-        let obs = Observation {
-            robot: &robot,
-            humans: &[],
-            time: 0.0,
-            time_step: 0.25,
-            next_humans: None,
-        };
-        let mut free = Limited {
-            inner: OrcaRobot::new(OrcaParams::default()),
-            limits: None,
-        };
-        let mut limited = Limited {
-            inner: OrcaRobot::new(OrcaParams::default()),
-            limits: Some(limits),
-        };
-        // Reversing from −1 m/s to +1 m/s: instantly when free, 0.5 m/s per step when limited.
-        assert!((free.act(&obs).unwrap() - Vec2::new(1.0, 0.0)).norm() < 1e-9);
-        assert!((limited.act(&obs).unwrap() - Vec2::new(-0.5, 0.0)).norm() < 1e-9);
-    }
 }

@@ -1,8 +1,8 @@
 //! Arguments shared by several subcommands, and building a policy by name.
 
 use anyhow::{bail, Context, Result};
-use camrl::nav::{Deployed, NavConfig};
-use camrl::policy::{load_policy, HumanPrediction, Oracle, OracleConfig, VelocityLimits};
+use camrl::nav::NavConfig;
+use camrl::policy::{load_policy, HumanPrediction, Limited, Oracle, OracleConfig, VelocityLimits};
 use camrl::sim::{OrcaParams, OrcaRobot, Preset, RobotPolicy, ScenarioKind, SimConfig};
 use clap::Args;
 use std::path::PathBuf;
@@ -74,21 +74,22 @@ impl PolicyArgs {
     /// With `--nav-params` a learned policy's lookahead also gets the node's limits (as
     /// `camrl_nav` builds it), and every policy's commands go through the navigator's limiter.
     pub fn build(&self, cfg: &SimConfig) -> Result<Box<dyn RobotPolicy>> {
-        let nav = match &self.nav_params {
+        let limits = match &self.nav_params {
             None => None,
-            Some(path) => Some(nav_config_from_params_file(path)?),
-        };
-        let limits = nav.as_ref().map(|n| VelocityLimits {
-            max_speed: n.max_speed,
-            max_accel: n.max_accel,
-        });
-        let policy = self.build_raw(cfg, limits)?;
-        match (&nav, &self.nav_params) {
-            (Some(nav), Some(path)) => {
-                Ok(Box::new(Deployed::new(policy, nav).with_context(|| {
-                    format!("the navigator limits of {}", path.display())
-                })?))
+            Some(path) => {
+                let nav = nav_config_from_params_file(path)?;
+                Some(VelocityLimits {
+                    max_speed: nav.max_speed,
+                    max_accel: nav.max_accel,
+                })
             }
+        };
+        let policy = self.build_raw(cfg, limits)?;
+        match (limits, &self.nav_params) {
+            (Some(limits), Some(path)) => Ok(Box::new(
+                Limited::new(policy, limits)
+                    .with_context(|| format!("the navigator limits of {}", path.display()))?,
+            )),
             _ => Ok(policy),
         }
     }
