@@ -3,6 +3,7 @@
 
 use crate::policy::nets::{NetConfig, NetKind};
 use crate::policy::{HumanPrediction, LookaheadConfig, VelocityLimits};
+use super::explorer::TimeoutTarget;
 use crate::sim::{Preset, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -81,6 +82,12 @@ pub struct RlConfig {
     /// `V_target(s_T)` of the state it left the robot in (default: `false`: discarded, as
     /// CrowdNav does; the paper is silent).
     pub store_timeouts: bool,
+    /// Store timed-out episodes as *terminal*: the last step's target is its reward plus this
+    /// penalty (≤ 0), with no bootstrap (default: none). The test protocol scores a timeout as
+    /// a failure; discarding timeouts keeps only the lingering episodes that ended well
+    /// (survivorship), bootstrapping values the lingering state as if the clock had no end.
+    /// Excludes `store_timeouts`.
+    pub timeout_penalty: Option<f64>,
     /// How the sampling lookahead predicts the humans' next states (default:
     /// `constant_velocity`, as at test time and on a robot).
     pub lookahead_humans: HumanPrediction,
@@ -133,6 +140,21 @@ impl TrainSimConfig {
     }
 }
 
+impl RlConfig {
+    /// Whether timed-out episodes go into the replay memory.
+    pub fn stores_timeouts(&self) -> bool {
+        self.store_timeouts || self.timeout_penalty.is_some()
+    }
+
+    /// How a stored timeout's last target ends.
+    pub fn timeout_target(&self) -> TimeoutTarget {
+        match self.timeout_penalty {
+            Some(p) => TimeoutTarget::Terminal(p),
+            None => TimeoutTarget::Bootstrap,
+        }
+    }
+}
+
 impl Default for RlConfig {
     fn default() -> Self {
         RlConfig {
@@ -147,6 +169,7 @@ impl Default for RlConfig {
             validation_cases: 100,
             pipeline: true,
             store_timeouts: false,
+            timeout_penalty: None,
             lookahead_humans: HumanPrediction::ConstantVelocity,
             lookahead_value_after_terminal: true,
         }
@@ -257,6 +280,9 @@ pub enum ConfigError {
         /// The rule it breaks.
         rule: &'static str,
     },
+    /// Two keys ask for incompatible things.
+    #[error("{0}")]
+    Conflict(&'static str),
 }
 
 impl TrainConfig {
@@ -370,6 +396,14 @@ impl TrainConfig {
             rl.learning_rate > 0.0,
             "> 0",
         )?;
+        if let Some(p) = rl.timeout_penalty {
+            check("rl.timeout_penalty", p, p.is_finite() && p <= 0.0, "<= 0")?;
+            if rl.store_timeouts {
+                return Err(ConfigError::Conflict(
+                    "rl.timeout_penalty stores timeouts as terminal; rl.store_timeouts bootstraps them: set one",
+                ));
+            }
+        }
         for (name, v) in [
             ("rl.epsilon_start", rl.epsilon_start),
             ("rl.epsilon_end", rl.epsilon_end),
@@ -480,12 +514,19 @@ mod tests {
         assert_eq!(c.sim_config(), SimConfig::preset(Preset::Paper));
         assert!(c.lookahead_config().reward.discomfort_time_scaled);
         assert!(c.rl.store_timeouts);
+        assert_eq!(c.rl.timeout_target(), TimeoutTarget::Bootstrap);
         assert_eq!(c.rl.lookahead_humans, HumanPrediction::Simulator);
+        std::fs::write(&p, "rl:\n  timeout_penalty: -0.1\n").unwrap();
+        let c = TrainConfig::from_yaml_file(&p).unwrap();
+        assert!(c.rl.stores_timeouts());
+        assert_eq!(c.rl.timeout_target(), TimeoutTarget::Terminal(-0.1));
         for bad in [
             "train_sim:\n  time_limit: -1\n",
             "train_sim:\n  social_force_max_speed_factor: 0.5\n",
             "train_sim:\n  time_limitt: 5\n",
             "rl:\n  lookahead_humans: psychic\n",
+            "rl:\n  timeout_penalty: 0.1\n",
+            "rl:\n  timeout_penalty: -0.1\n  store_timeouts: true\n",
         ] {
             std::fs::write(&p, bad).unwrap();
             assert!(TrainConfig::from_yaml_file(&p).is_err(), "{bad}");

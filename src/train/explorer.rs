@@ -90,16 +90,35 @@ pub fn return_targets(rewards: &[f32], discount: f64) -> Vec<f32> {
     out
 }
 
+/// What the last target of a timed-out (truncated) episode is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeoutTarget {
+    /// `r_last + γ̄·V_target(s_T)`: the robot could have gone on.
+    Bootstrap,
+    /// `r_last + penalty`: a timeout is a failure, as the test protocol scores it.
+    Terminal(f64),
+}
+
 /// TD targets: `v_i = r_i + γ̄·V_target(s_{i+1})`. The last step of a terminal episode
-/// (success, collision) has `v_last = r_last`; a truncated one (timeout: the robot could have
-/// gone on) bootstraps `v_last = r_last + γ̄·V_target(s_T)` on the final state.
-pub fn td_targets(episode: &SampledEpisode, target: &dyn ValueNet, discount: f64) -> Vec<f32> {
+/// (success, collision) has `v_last = r_last`; a truncated one (timeout) ends as `timeout` says.
+pub fn td_targets(
+    episode: &SampledEpisode,
+    target: &dyn ValueNet,
+    discount: f64,
+    timeout: TimeoutTarget,
+) -> Vec<f32> {
     let n = episode.states.len();
     let mut out: Vec<f32> = episode.rewards.clone();
     let truncated = !episode.outcome.is_terminal();
     let mut next: Vec<JointState> = episode.states.iter().skip(1).cloned().collect();
-    if truncated {
-        next.push(episode.final_state.clone());
+    match (truncated, timeout) {
+        (true, TimeoutTarget::Bootstrap) => next.push(episode.final_state.clone()),
+        (true, TimeoutTarget::Terminal(penalty)) => {
+            if let Some(last) = out.last_mut() {
+                *last += penalty as f32;
+            }
+        }
+        (false, _) => {}
     }
     if !next.is_empty() {
         let batch = JointState::to_batch(&next);
@@ -160,7 +179,12 @@ mod tests {
     fn terminal_episodes_end_on_the_reward_and_truncated_ones_bootstrap() {
         let g = 0.5f32;
         for outcome in [Outcome::Success, Outcome::Collision, Outcome::Timeout] {
-            let t = td_targets(&episode(outcome), &GoalDistance, f64::from(g));
+            let t = td_targets(
+                &episode(outcome),
+                &GoalDistance,
+                f64::from(g),
+                TimeoutTarget::Bootstrap,
+            );
             assert_eq!(t.len(), 3);
             assert!((t[0] - g * 9.0).abs() < 1e-6, "{outcome:?} {t:?}");
             assert!((t[1] - (-0.05 + g * 8.0)).abs() < 1e-6);
@@ -171,6 +195,28 @@ mod tests {
             };
             assert!((t[2] - last).abs() < 1e-6, "{outcome:?} {t:?}");
         }
+    }
+
+    #[test]
+    fn a_terminal_timeout_ends_on_its_reward_plus_the_penalty() {
+        let g = 0.5f32;
+        let t = td_targets(
+            &episode(Outcome::Timeout),
+            &GoalDistance,
+            f64::from(g),
+            TimeoutTarget::Terminal(-0.1),
+        );
+        assert!((t[0] - g * 9.0).abs() < 1e-6, "{t:?}");
+        assert!((t[1] - (-0.05 + g * 8.0)).abs() < 1e-6);
+        assert!((t[2] - (-0.1)).abs() < 1e-6, "{t:?}");
+        // terminal outcomes ignore the timeout rule
+        let s = td_targets(
+            &episode(Outcome::Success),
+            &GoalDistance,
+            f64::from(g),
+            TimeoutTarget::Terminal(-0.1),
+        );
+        assert!(s[2].abs() < 1e-6, "{s:?}");
     }
 
     #[test]

@@ -16,7 +16,7 @@ mod trainer;
 pub use config::{
     ConfigError, ImitationConfig, OptimizerKind, RlConfig, TrainConfig, TrainSimConfig,
 };
-pub use explorer::{return_targets, sample_episode, td_targets, SampledEpisode};
+pub use explorer::{return_targets, sample_episode, td_targets, SampledEpisode, TimeoutTarget};
 pub use log::{read_log, LogRow};
 pub use optimizer::Optimizer;
 pub use replay::ReplayMemory;

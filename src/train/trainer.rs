@@ -296,9 +296,9 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             (ep, f64::NAN)
         };
         let episode: SampledEpisode = episode.map_err(TrainError::Episode)?;
-        // store (timeouts only with `store_timeouts`: their last target bootstraps)
-        if episode.outcome.is_terminal() || cfg.rl.store_timeouts {
-            let targets = td_targets(&episode, target.net(), discount);
+        // store (timeouts only with `store_timeouts` (bootstrapped) or `timeout_penalty`)
+        if episode.outcome.is_terminal() || cfg.rl.stores_timeouts() {
+            let targets = td_targets(&episode, target.net(), discount, cfg.rl.timeout_target());
             memory.push(&episode.states, &targets);
         }
         let loss = if cfg.rl.pipeline {
