@@ -1,9 +1,9 @@
 //! The training configuration: one struct, one `Default` (the paper's values, DESIGN §5), read
 //! from YAML (`params/train_<model>.yaml`) and validated before anything runs.
 
+use super::explorer::TimeoutTarget;
 use crate::policy::nets::{NetConfig, NetKind};
 use crate::policy::{HumanPrediction, LookaheadConfig, VelocityLimits};
-use super::explorer::TimeoutTarget;
 use crate::sim::{Preset, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -88,12 +88,28 @@ pub struct RlConfig {
     /// (survivorship), bootstrapping values the lingering state as if the clock had no end.
     /// Excludes `store_timeouts`.
     pub timeout_penalty: Option<f64>,
+    /// What a stored RL state's value target is (default: `td`, the paper's eq. 6).
+    pub targets: TargetKind,
     /// How the sampling lookahead predicts the humans' next states (default:
     /// `constant_velocity`, as at test time and on a robot).
     pub lookahead_humans: HumanPrediction,
     /// The lookahead adds γ̄·V(s') after a predicted collision or goal too (default: `true`,
     /// CrowdNav's `predict`); see [`LookaheadConfig::value_after_terminal`].
     pub lookahead_value_after_terminal: bool,
+}
+
+/// The value target of a stored RL state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetKind {
+    /// `r_t + γ̄·V_target(s_{t+1})` along the sampled trajectory (eq. 6, CrowdNav): the value
+    /// of the ε-greedy behaviour; timeouts as `store_timeouts`/`timeout_penalty` say.
+    #[default]
+    Td,
+    /// `max_a [r(s_t, a) + γ̄·V_target(s'_a)]` with the simulator's exact next human states
+    /// ([`super::explorer::GreedyBackup`]): the value of acting greedily from `s_t`, whatever
+    /// the behaviour did next; every episode is stored, timeouts included.
+    GreedyBackup,
 }
 
 /// Overrides of the preset's simulation for the training episodes (demonstrations and RL
@@ -143,7 +159,9 @@ impl TrainSimConfig {
 impl RlConfig {
     /// Whether timed-out episodes go into the replay memory.
     pub fn stores_timeouts(&self) -> bool {
-        self.store_timeouts || self.timeout_penalty.is_some()
+        self.store_timeouts
+            || self.timeout_penalty.is_some()
+            || self.targets == TargetKind::GreedyBackup
     }
 
     /// How a stored timeout's last target ends.
@@ -170,6 +188,7 @@ impl Default for RlConfig {
             pipeline: true,
             store_timeouts: false,
             timeout_penalty: None,
+            targets: TargetKind::Td,
             lookahead_humans: HumanPrediction::ConstantVelocity,
             lookahead_value_after_terminal: true,
         }
@@ -396,6 +415,14 @@ impl TrainConfig {
             rl.learning_rate > 0.0,
             "> 0",
         )?;
+        if rl.targets == TargetKind::GreedyBackup
+            && (rl.store_timeouts || rl.timeout_penalty.is_some())
+        {
+            return Err(ConfigError::Conflict(
+                "rl.targets: greedy_backup stores every episode and ends no target on the \
+                 trajectory: rl.store_timeouts and rl.timeout_penalty do not apply",
+            ));
+        }
         if let Some(p) = rl.timeout_penalty {
             check("rl.timeout_penalty", p, p.is_finite() && p <= 0.0, "<= 0")?;
             if rl.store_timeouts {
@@ -520,6 +547,9 @@ mod tests {
         let c = TrainConfig::from_yaml_file(&p).unwrap();
         assert!(c.rl.stores_timeouts());
         assert_eq!(c.rl.timeout_target(), TimeoutTarget::Terminal(-0.1));
+        std::fs::write(&p, "rl:\n  targets: greedy_backup\n").unwrap();
+        let c = TrainConfig::from_yaml_file(&p).unwrap();
+        assert!(c.rl.stores_timeouts() && c.rl.targets == TargetKind::GreedyBackup);
         for bad in [
             "train_sim:\n  time_limit: -1\n",
             "train_sim:\n  social_force_max_speed_factor: 0.5\n",
@@ -527,6 +557,8 @@ mod tests {
             "rl:\n  lookahead_humans: psychic\n",
             "rl:\n  timeout_penalty: 0.1\n",
             "rl:\n  timeout_penalty: -0.1\n  store_timeouts: true\n",
+            "rl:\n  targets: greedy_backup\n  timeout_penalty: 0\n",
+            "rl:\n  targets: bellman\n",
         ] {
             std::fs::write(&p, bad).unwrap();
             assert!(TrainConfig::from_yaml_file(&p).is_err(), "{bad}");

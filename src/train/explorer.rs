@@ -3,8 +3,9 @@
 
 use crate::policy::nets::ValueNet;
 use crate::policy::state::JointState;
+use crate::policy::{HumanPrediction, Lookahead, LookaheadConfig};
 use crate::sim::{Observation, Outcome, RobotPolicy, SimConfig, Simulator, World};
-use tch::Tensor;
+use tch::{nn, Tensor};
 
 /// One sampled episode: `states[i]` is the joint state the robot saw before its i-th action and
 /// `rewards[i]` the reward of that step.
@@ -22,18 +23,78 @@ pub struct SampledEpisode {
     pub time: f64,
     /// Discounted return from the start.
     pub discounted_return: f64,
+    /// The greedy backup of each state (`rl.targets: greedy_backup`; empty without one).
+    pub backups: Vec<f32>,
+}
+
+/// The greedy one-step backup `max_a [r(s, a) + γ̄·V_target(s'_a)]` of a sampled state, with
+/// the humans' exact next states from the simulator (the robot is invisible to them in
+/// training, so their next states do not depend on the action) and the trained lookahead's
+/// scoring (terminal actions by their reward alone when it says so).
+///
+/// Why (docs/training.md, probe p16): a TD target `r + γ̄·V(s_{t+1})` on the sampled
+/// trajectory learns the value of the ε-greedy behaviour; at ε ≈ 0.5 on a 16 m crossing that
+/// behaviour rarely reaches the goal in 30 s and often collides, and the greedy lookahead
+/// learns to wait. The backup values each state as the greedy policy would act from it, so
+/// exploration only chooses which states are learned, not what they are worth. It holds its
+/// own copy of the target network, synced with it, so that it can run on the sampling thread.
+pub struct GreedyBackup {
+    vs: nn::VarStore,
+    net: Box<dyn ValueNet>,
+    engine: Lookahead,
+}
+
+impl std::fmt::Debug for GreedyBackup {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GreedyBackup").finish_non_exhaustive()
+    }
+}
+
+impl GreedyBackup {
+    /// A backup with `net` (whose variables live in `vs`, a copy of the target network) and
+    /// the lookahead `config` (its human prediction is replaced by the simulator's forecast).
+    pub fn new(
+        vs: nn::VarStore,
+        net: Box<dyn ValueNet>,
+        config: &LookaheadConfig,
+    ) -> Result<Self, String> {
+        let config = LookaheadConfig {
+            humans: HumanPrediction::Simulator,
+            ..config.clone()
+        };
+        let engine = Lookahead::new(&config).map_err(|e| e.to_string())?;
+        Ok(GreedyBackup { vs, net, engine })
+    }
+
+    /// Copies the target network's weights in (after each target sync).
+    pub fn sync(&mut self, target: &nn::VarStore) -> Result<(), String> {
+        self.vs.copy(target).map_err(|e| e.to_string())
+    }
+
+    /// The backup of the state `obs` describes (which must carry the forecast).
+    pub fn value(&mut self, obs: &Observation<'_>) -> Result<f32, String> {
+        let best = self
+            .engine
+            .evaluate(self.net.as_ref(), obs)
+            .map_err(|e| e.to_string())?;
+        Ok(self.engine.scores()[best] as f32)
+    }
 }
 
 /// Runs `policy` in `world` to the end, keeping states and rewards. When the policy
 /// [wants a forecast](RobotPolicy::wants_forecast), every observation carries the humans'
-/// exact next states ([`Simulator::forecast_humans`]).
+/// exact next states ([`Simulator::forecast_humans`]). With a `backup`, every state's greedy
+/// backup is computed too ([`SampledEpisode::backups`]).
 pub fn sample_episode(
     world: &mut World,
     cfg: &SimConfig,
     policy: &mut dyn RobotPolicy,
     gamma: f64,
+    mut backup: Option<&mut GreedyBackup>,
 ) -> Result<SampledEpisode, String> {
-    let forecast = policy.wants_forecast();
+    let wants = policy.wants_forecast();
+    let forecast = wants || backup.is_some();
+    let mut backups = Vec::new();
     let mut sim = Simulator::new();
     policy.reset();
     let mut states = Vec::new();
@@ -57,6 +118,14 @@ pub fn sample_episode(
             time_step: cfg.time_step,
             next_humans: forecast.then_some(next_humans.as_slice()),
         };
+        if let Some(b) = backup.as_deref_mut() {
+            backups.push(b.value(&obs)?);
+        }
+        // The policy sees the forecast only when it asked for it.
+        let obs = Observation {
+            next_humans: wants.then_some(next_humans.as_slice()),
+            ..obs
+        };
         let action = policy.act(&obs).map_err(|e| e.to_string())?;
         let r = sim.step(world, cfg, action).map_err(|e| e.to_string())?;
         rewards.push(r.reward as f32);
@@ -73,6 +142,7 @@ pub fn sample_episode(
                 outcome,
                 time: world.time,
                 discounted_return: ret,
+                backups,
             });
         }
     }
@@ -172,6 +242,7 @@ mod tests {
             outcome,
             time: 0.75,
             discounted_return: 0.0,
+            backups: Vec::new(),
         }
     }
 

@@ -67,7 +67,7 @@ pub fn collect_demonstrations(
                     }
                     let seed = case_seed(Phase::Train, i);
                     let mut world = scenario::generate(cfg.scenario, &sim, cfg.humans, seed);
-                    match sample_episode(&mut world, &sim, robot.as_mut(), cfg.gamma) {
+                    match sample_episode(&mut world, &sim, robot.as_mut(), cfg.gamma, None) {
                         Ok(ep) => {
                             if let Ok(mut g) = results.lock() {
                                 g.push((i, ep));

@@ -16,7 +16,9 @@ mod trainer;
 pub use config::{
     ConfigError, ImitationConfig, OptimizerKind, RlConfig, TrainConfig, TrainSimConfig,
 };
-pub use explorer::{return_targets, sample_episode, td_targets, SampledEpisode, TimeoutTarget};
+pub use explorer::{
+    return_targets, sample_episode, td_targets, GreedyBackup, SampledEpisode, TimeoutTarget,
+};
 pub use log::{read_log, LogRow};
 pub use optimizer::Optimizer;
 pub use replay::ReplayMemory;

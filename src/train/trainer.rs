@@ -21,8 +21,8 @@
 //! resumed run continues exactly as an uninterrupted one would.
 
 use super::checkpoint::{self, Progress};
-use super::config::TrainConfig;
-use super::explorer::{sample_episode, td_targets, SampledEpisode};
+use super::config::{TargetKind, TrainConfig};
+use super::explorer::{sample_episode, td_targets, GreedyBackup, SampledEpisode};
 use super::imitation::{collect_demonstrations, DemoStats};
 use super::log::{CsvLog, LogRow};
 use super::optimizer::Optimizer;
@@ -249,6 +249,13 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
     let (mut sampler_vs, sampler_net) = acting_copy(&model)?;
     let mut sampler =
         LookaheadPolicy::new(sampler_net, &look).map_err(|e| TrainError::Config(e.to_string()))?;
+    let mut backup = match cfg.rl.targets {
+        TargetKind::Td => None,
+        TargetKind::GreedyBackup => {
+            let (vs, net) = acting_copy(&target)?;
+            Some(GreedyBackup::new(vs, net, &look).map_err(TrainError::Config)?)
+        }
+    };
     let discount = cfg.gamma.powf(sim.time_step * sim.robot_v_pref);
     let end = cfg.rl.episodes.min(opts.stop_after.unwrap_or(usize::MAX));
     let bar = progress_bar(opts.progress, cfg.rl.episodes, "RL");
@@ -281,7 +288,7 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             std::thread::scope(|s| {
                 let handle = s.spawn(|| {
                     tch::set_num_threads(1);
-                    sample_episode(&mut world, &sim, &mut sampler, cfg.gamma)
+                    sample_episode(&mut world, &sim, &mut sampler, cfg.gamma, backup.as_mut())
                 });
                 let loss = update(cfg, &model, &mut optimizer, &memory, &mut batch_rng);
                 (
@@ -292,13 +299,18 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
                 )
             })
         } else {
-            let ep = sample_episode(&mut world, &sim, &mut sampler, cfg.gamma);
+            let ep = sample_episode(&mut world, &sim, &mut sampler, cfg.gamma, backup.as_mut());
             (ep, f64::NAN)
         };
         let episode: SampledEpisode = episode.map_err(TrainError::Episode)?;
         // store (timeouts only with `store_timeouts` (bootstrapped) or `timeout_penalty`)
         if episode.outcome.is_terminal() || cfg.rl.stores_timeouts() {
-            let targets = td_targets(&episode, target.net(), discount, cfg.rl.timeout_target());
+            let targets = match cfg.rl.targets {
+                TargetKind::GreedyBackup => episode.backups.clone(),
+                TargetKind::Td => {
+                    td_targets(&episode, target.net(), discount, cfg.rl.timeout_target())
+                }
+            };
             memory.push(&episode.states, &targets);
         }
         let loss = if cfg.rl.pipeline {
@@ -315,6 +327,9 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             target
                 .copy_weights_from(&model)
                 .map_err(|e| TrainError::Model(e.to_string()))?;
+            if let Some(b) = backup.as_mut() {
+                b.sync(target.var_store()).map_err(TrainError::Model)?;
+            }
         }
         // log
         recent.push_back(episode.outcome);
