@@ -290,6 +290,45 @@ mod tests {
         assert!(s[2].abs() < 1e-6, "{s:?}");
     }
 
+    /// Acting greedily with the same network and the exact forecast, the action taken is the
+    /// one the backup maximises over, so each backup is the TD target of the step taken: the
+    /// backup's lookahead and the simulator agree on rewards and next states.
+    #[test]
+    fn the_greedy_backup_of_a_greedy_episode_is_its_td_target() {
+        use crate::policy::{LookaheadConfig, LookaheadPolicy};
+        use crate::sim::{scenario, Preset, ScenarioKind};
+        let sim = SimConfig::preset(Preset::Paper);
+        let config = LookaheadConfig {
+            humans: HumanPrediction::Simulator,
+            value_after_terminal: false,
+            ..LookaheadConfig::for_sim(&sim)
+        };
+        let mut policy = LookaheadPolicy::new(Box::new(GoalDistance), &config).unwrap();
+        let vs = nn::VarStore::new(tch::Device::Cpu);
+        // the backup is told constant velocity and must still use the forecast
+        let told = LookaheadConfig {
+            humans: HumanPrediction::ConstantVelocity,
+            ..config.clone()
+        };
+        let mut backup = GreedyBackup::new(vs, Box::new(GoalDistance), &told).unwrap();
+        let discount = 0.9f64.powf(sim.time_step * sim.robot_v_pref);
+        let mut checked = 0;
+        for seed in 0..3 {
+            let mut world = scenario::generate(ScenarioKind::Circle, &sim, 5, seed);
+            let ep = sample_episode(&mut world, &sim, &mut policy, 0.9, Some(&mut backup)).unwrap();
+            assert_eq!(ep.backups.len(), ep.states.len());
+            let td = td_targets(&ep, &GoalDistance, discount, TimeoutTarget::Bootstrap);
+            for (i, (b, t)) in ep.backups.iter().zip(&td).enumerate() {
+                assert!(
+                    (b - t).abs() < 1e-4,
+                    "seed {seed} step {i}: backup {b} vs TD {t}"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 30, "{checked}");
+    }
+
     #[test]
     fn return_targets_discount_backwards() {
         let t = return_targets(&[0.0, -0.05, 1.0], 0.5);
