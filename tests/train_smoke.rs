@@ -2,7 +2,7 @@
 //! bit-identically, and a run stopped and resumed equals an uninterrupted one.
 
 use camrl::policy::ValueModel;
-use camrl::train::{read_log, train, RunOptions, TrainConfig};
+use camrl::train::{read_log, train, RunOptions, TargetKind, TrainConfig};
 use std::path::Path;
 
 fn tiny(dir: &Path, name: &str) -> TrainConfig {
@@ -150,4 +150,48 @@ fn copy_dir(from: &Path, to: &Path) {
         let e = e.unwrap();
         std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
     }
+}
+
+/// With greedy backups (their own copy of the target network on the sampling thread, synced
+/// with it), a stopped and resumed run still equals an uninterrupted one, and the backups
+/// change what is learned (the weights differ from a TD run's).
+#[test]
+fn a_greedy_backup_run_resumes_identically() {
+    tch::set_num_threads(1);
+    let dir = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        progress: false,
+        ..Default::default()
+    };
+    let cfg = |name: &str| {
+        let mut c = tiny(dir.path(), name);
+        c.rl.targets = TargetKind::GreedyBackup;
+        c.rl.validation_cases = 0;
+        c
+    };
+    let full = train(&cfg("full"), &opts).expect("training runs");
+    assert_eq!(full.rl_episodes_done, 8);
+    let part = train(
+        &cfg("resumed"),
+        &RunOptions {
+            stop_after: Some(5),
+            ..opts.clone()
+        },
+    )
+    .unwrap();
+    assert_eq!(part.rl_episodes_done, 5);
+    let done = train(
+        &cfg("resumed"),
+        &RunOptions {
+            resume: true,
+            ..opts.clone()
+        },
+    )
+    .unwrap();
+    assert_eq!(done.rl_episodes_done, 8);
+    assert_eq!(weights(&done.model_path), weights(&full.model_path));
+    let mut td = tiny(dir.path(), "td");
+    td.rl.validation_cases = 0;
+    let td = train(&td, &opts).unwrap();
+    assert_ne!(weights(&td.model_path), weights(&full.model_path));
 }

@@ -36,10 +36,10 @@ pub fn checkpoint_dir(run_dir: &Path) -> PathBuf {
     run_dir.join("checkpoint")
 }
 
-fn io(path: &Path, e: impl std::fmt::Display) -> TrainError {
+fn io(path: &Path, e: impl Into<super::BoxError>) -> TrainError {
     TrainError::Checkpoint {
-        path: path.display().to_string(),
-        reason: e.to_string(),
+        path: path.to_path_buf(),
+        source: e.into(),
     }
 }
 

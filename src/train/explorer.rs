@@ -2,10 +2,46 @@
 //! followed, and the value targets computed from them.
 
 use crate::policy::nets::ValueNet;
-use crate::policy::state::JointState;
-use crate::policy::{HumanPrediction, Lookahead, LookaheadConfig};
-use crate::sim::{Observation, Outcome, RobotPolicy, SimConfig, Simulator, World};
+use crate::policy::state::{JointState, StateError};
+use crate::policy::{HumanPrediction, Lookahead, LookaheadConfig, LookaheadConfigError};
+use crate::sim::{
+    Observation, Outcome, PolicyError, RobotPolicy, SimConfig, SimError, Simulator, World,
+};
 use tch::{nn, Tensor};
+
+/// Why a sampled episode failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum EpisodeError {
+    /// The acting policy failed.
+    #[error("policy: {0}")]
+    Policy(#[from] PolicyError),
+    /// The greedy backup's lookahead failed.
+    #[error("greedy backup: {0}")]
+    Backup(PolicyError),
+    /// A joint state could not be built from the world.
+    #[error("joint state: {0}")]
+    State(#[from] StateError),
+    /// The simulator refused a step.
+    #[error("simulator: {0}")]
+    Sim(#[from] SimError),
+    /// The demonstrator could not be built (its velocity limits).
+    #[error("demonstrator: {0}")]
+    Demonstrator(LookaheadConfigError),
+    /// A demonstration failed.
+    #[error("demonstration {index} (seed {seed}): {source}")]
+    Demonstration {
+        /// Its index.
+        index: usize,
+        /// Its case seed.
+        seed: u64,
+        /// Why.
+        source: Box<EpisodeError>,
+    },
+    /// A worker thread panicked.
+    #[error("a {0} thread panicked")]
+    Panicked(&'static str),
+}
 
 /// One sampled episode: `states[i]` is the joint state the robot saw before its i-th action and
 /// `rewards[i]` the reward of that step.
@@ -57,26 +93,23 @@ impl GreedyBackup {
         vs: nn::VarStore,
         net: Box<dyn ValueNet>,
         config: &LookaheadConfig,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, LookaheadConfigError> {
         let config = LookaheadConfig {
             humans: HumanPrediction::Simulator,
             ..config.clone()
         };
-        let engine = Lookahead::new(&config).map_err(|e| e.to_string())?;
+        let engine = Lookahead::new(&config)?;
         Ok(GreedyBackup { vs, net, engine })
     }
 
     /// Copies the target network's weights in (after each target sync).
-    pub fn sync(&mut self, target: &nn::VarStore) -> Result<(), String> {
-        self.vs.copy(target).map_err(|e| e.to_string())
+    pub fn sync(&mut self, target: &nn::VarStore) -> Result<(), tch::TchError> {
+        self.vs.copy(target)
     }
 
     /// The backup of the state `obs` describes (which must carry the forecast).
-    pub fn value(&mut self, obs: &Observation<'_>) -> Result<f32, String> {
-        let best = self
-            .engine
-            .evaluate(self.net.as_ref(), obs)
-            .map_err(|e| e.to_string())?;
+    pub fn value(&mut self, obs: &Observation<'_>) -> Result<f32, PolicyError> {
+        let best = self.engine.evaluate(self.net.as_ref(), obs)?;
         Ok(self.engine.scores()[best] as f32)
     }
 }
@@ -91,7 +124,7 @@ pub fn sample_episode(
     policy: &mut dyn RobotPolicy,
     gamma: f64,
     mut backup: Option<&mut GreedyBackup>,
-) -> Result<SampledEpisode, String> {
+) -> Result<SampledEpisode, EpisodeError> {
     let wants = policy.wants_forecast();
     let forecast = wants || backup.is_some();
     let mut backups = Vec::new();
@@ -107,7 +140,7 @@ pub fn sample_episode(
     loop {
         humans.clear();
         humans.extend(world.humans.iter().map(|h| h.state.observable()));
-        states.push(JointState::new(&world.robot, &humans).map_err(|e| e.to_string())?);
+        states.push(JointState::new(&world.robot, &humans)?);
         if forecast {
             sim.forecast_humans(world, cfg, &mut next_humans);
         }
@@ -119,22 +152,22 @@ pub fn sample_episode(
             next_humans: forecast.then_some(next_humans.as_slice()),
         };
         if let Some(b) = backup.as_deref_mut() {
-            backups.push(b.value(&obs)?);
+            backups.push(b.value(&obs).map_err(EpisodeError::Backup)?);
         }
         // The policy sees the forecast only when it asked for it.
         let obs = Observation {
             next_humans: wants.then_some(next_humans.as_slice()),
             ..obs
         };
-        let action = policy.act(&obs).map_err(|e| e.to_string())?;
-        let r = sim.step(world, cfg, action).map_err(|e| e.to_string())?;
+        let action = policy.act(&obs)?;
+        let r = sim.step(world, cfg, action)?;
         rewards.push(r.reward as f32);
         ret += w * r.reward;
         w *= discount;
         if let Some(outcome) = r.event.outcome() {
             humans.clear();
             humans.extend(world.humans.iter().map(|h| h.state.observable()));
-            let final_state = JointState::new(&world.robot, &humans).map_err(|e| e.to_string())?;
+            let final_state = JointState::new(&world.robot, &humans)?;
             return Ok(SampledEpisode {
                 states,
                 final_state,

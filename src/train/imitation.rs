@@ -2,7 +2,7 @@
 //! simulation, no networks), store (state, return) pairs, then fit the value network by MSE.
 
 use super::config::TrainConfig;
-use super::explorer::{return_targets, sample_episode};
+use super::explorer::{return_targets, sample_episode, EpisodeError};
 use super::replay::ReplayMemory;
 use crate::policy::Limited;
 use crate::sim::{case_seed, scenario, OrcaParams, OrcaRobot, Outcome, Phase, RobotPolicy};
@@ -29,7 +29,7 @@ pub fn collect_demonstrations(
     memory: &mut ReplayMemory,
     threads: usize,
     progress: &indicatif::ProgressBar,
-) -> Result<DemoStats, String> {
+) -> Result<DemoStats, EpisodeError> {
     let sim = cfg.train_sim_config();
     let n = cfg.imitation.episodes;
     let params = OrcaParams {
@@ -43,7 +43,7 @@ pub fn collect_demonstrations(
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, crate::train::explorer::SampledEpisode)>> =
         Mutex::new(Vec::with_capacity(n));
-    let failure: Mutex<Option<String>> = Mutex::new(None);
+    let failure: Mutex<Option<EpisodeError>> = Mutex::new(None);
     std::thread::scope(|s| {
         for _ in 0..threads.max(1) {
             s.spawn(|| {
@@ -54,7 +54,7 @@ pub fn collect_demonstrations(
                         Ok(limited) => Box::new(limited),
                         Err(e) => {
                             if let Ok(mut g) = failure.lock() {
-                                g.get_or_insert(format!("robot_limits: {e}"));
+                                g.get_or_insert(EpisodeError::Demonstrator(e));
                             }
                             return;
                         }
@@ -76,7 +76,11 @@ pub fn collect_demonstrations(
                         }
                         Err(e) => {
                             if let Ok(mut g) = failure.lock() {
-                                g.get_or_insert(format!("demonstration {i} (seed {seed}): {e}"));
+                                g.get_or_insert(EpisodeError::Demonstration {
+                                    index: i,
+                                    seed,
+                                    source: Box::new(e),
+                                });
                             }
                             return;
                         }
@@ -90,7 +94,7 @@ pub fn collect_demonstrations(
     }
     let mut episodes = results
         .into_inner()
-        .map_err(|_| "a demonstration worker panicked".to_string())?;
+        .map_err(|_| EpisodeError::Panicked("demonstration"))?;
     // Deterministic storage order whatever the thread count.
     episodes.sort_by_key(|(i, _)| *i);
     let discount = cfg.gamma.powf(sim.time_step * sim.robot_v_pref);

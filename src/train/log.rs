@@ -40,8 +40,8 @@ impl CsvLog {
     /// Opens `path`, cutting it to `keep_bytes` (the part covered by the checkpoint; 0 = start over).
     pub fn open(path: &Path, keep_bytes: u64) -> Result<Self, TrainError> {
         let err = |e: std::io::Error| TrainError::Log {
-            path: path.display().to_string(),
-            reason: e.to_string(),
+            path: path.to_path_buf(),
+            source: e.into(),
         };
         let file = std::fs::OpenOptions::new()
             .create(true)
@@ -82,16 +82,16 @@ impl CsvLog {
             .write_line(&line)
             .and_then(|()| self.writer.flush())
             .map_err(|e| TrainError::Log {
-                path: self.path.display().to_string(),
-                reason: e.to_string(),
+                path: self.path.clone(),
+                source: e.into(),
             })
     }
 
     /// Bytes written so far (flushed).
     pub fn bytes(&mut self) -> Result<u64, TrainError> {
         self.writer.flush().map_err(|e| TrainError::Log {
-            path: self.path.display().to_string(),
-            reason: e.to_string(),
+            path: self.path.clone(),
+            source: e.into(),
         })?;
         Ok(self.writer.len())
     }
@@ -104,8 +104,8 @@ pub const HEADER: &str =
 /// Reads `log.csv` back.
 pub fn read_log(path: &Path) -> Result<Vec<LogRow>, TrainError> {
     let err = |reason: String| TrainError::Log {
-        path: path.display().to_string(),
-        reason,
+        path: path.to_path_buf(),
+        source: reason.into(),
     };
     let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
     let mut rows = Vec::new();

@@ -14,10 +14,11 @@ mod schedule;
 mod trainer;
 
 pub use config::{
-    ConfigError, ImitationConfig, OptimizerKind, RlConfig, TrainConfig, TrainSimConfig,
+    ConfigError, ImitationConfig, OptimizerKind, RlConfig, TargetKind, TrainConfig, TrainSimConfig,
 };
 pub use explorer::{
-    return_targets, sample_episode, td_targets, GreedyBackup, SampledEpisode, TimeoutTarget,
+    return_targets, sample_episode, td_targets, EpisodeError, GreedyBackup, SampledEpisode,
+    TimeoutTarget,
 };
 pub use log::{read_log, LogRow};
 pub use optimizer::Optimizer;
@@ -25,41 +26,82 @@ pub use replay::ReplayMemory;
 pub use schedule::{derive_seed, epsilon};
 pub use trainer::{train, RunOptions, TrainSummary};
 
-/// Errors of the training layer.
+use crate::policy::nets::NetConfig;
+use crate::policy::{LookaheadConfigError, ModelError};
+use std::path::PathBuf;
+
+/// Errors of the training layer: each keeps its source, so a failed run says which file,
+/// setting or episode, and why.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum TrainError {
     /// The configuration is invalid.
     #[error("invalid training configuration: {0}")]
-    Config(String),
+    Config(#[from] ConfigError),
+    /// The lookahead the configuration describes is invalid.
+    #[error("invalid lookahead: {0}")]
+    Lookahead(#[from] LookaheadConfigError),
     /// A network could not be built, copied or saved.
     #[error("model: {0}")]
-    Model(String),
-    /// An episode failed.
+    Model(#[from] ModelError),
+    /// Weights could not be copied between networks.
+    #[error("copying network weights: {0}")]
+    Weights(#[from] tch::TchError),
+    /// `imitation.from_model` could not be loaded.
+    #[error("imitation.from_model {}: {source}", path.display())]
+    FromModel {
+        /// The model file.
+        path: PathBuf,
+        /// Why it could not be loaded.
+        source: ModelError,
+    },
+    /// `imitation.from_model` holds another architecture than the configuration asks for.
+    #[error("imitation.from_model {}: the file holds {found:?}, the configuration asks for {expected:?}", path.display())]
+    FromModelMismatch {
+        /// The model file.
+        path: PathBuf,
+        /// Its network configuration.
+        found: Box<NetConfig>,
+        /// The configuration's.
+        expected: Box<NetConfig>,
+    },
+    /// An episode (demonstration, RL or validation) failed.
     #[error("episode: {0}")]
-    Episode(String),
+    Episode(#[from] EpisodeError),
     /// A checkpoint could not be written or read.
-    #[error("checkpoint {path}: {reason}")]
+    #[error("checkpoint {}: {source}", path.display())]
     Checkpoint {
         /// The checkpoint path.
-        path: String,
+        path: PathBuf,
         /// What went wrong.
-        reason: String,
+        source: BoxError,
+    },
+    /// No checkpoint to resume from.
+    #[error("no checkpoint to resume from in {}", path.display())]
+    NoCheckpoint {
+        /// The checkpoint directory looked for.
+        path: PathBuf,
     },
     /// The log could not be written or read.
-    #[error("log {path}: {reason}")]
+    #[error("log {}: {source}", path.display())]
     Log {
         /// The log file.
-        path: String,
+        path: PathBuf,
         /// What went wrong.
-        reason: String,
+        source: BoxError,
     },
     /// Another file could not be written.
-    #[error("{path}: {reason}")]
+    #[error("{}: {source}", path.display())]
     Io {
         /// The file.
-        path: String,
+        path: PathBuf,
         /// What went wrong.
-        reason: String,
+        source: std::io::Error,
     },
+    /// The configuration could not be written out as YAML.
+    #[error("writing the configuration: {0}")]
+    Yaml(#[from] serde_yaml_ng::Error),
 }
+
+/// A boxed error source (file formats and I/O mixed).
+pub type BoxError = Box<dyn std::error::Error + Send + Sync>;

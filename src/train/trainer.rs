@@ -22,7 +22,7 @@
 
 use super::checkpoint::{self, Progress};
 use super::config::{TargetKind, TrainConfig};
-use super::explorer::{sample_episode, td_targets, GreedyBackup, SampledEpisode};
+use super::explorer::{sample_episode, td_targets, EpisodeError, GreedyBackup, SampledEpisode};
 use super::imitation::{collect_demonstrations, DemoStats};
 use super::log::{CsvLog, LogRow};
 use super::optimizer::Optimizer;
@@ -31,11 +31,12 @@ use super::schedule::{derive_seed, epsilon};
 use super::TrainError;
 use crate::policy::lookahead::{HumanPrediction, LookaheadConfig, LookaheadPolicy};
 use crate::policy::{ModelMetadata, ValueModel};
-use crate::sim::{case_seed, run_episode, scenario, Metrics, Outcome, Phase, SimConfig};
+use crate::sim::{case_seed, run_episode, scenario, Metrics, Outcome, Phase, SimConfig, World};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
+use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::time::Instant;
 use tch::{Kind, Tensor};
@@ -79,91 +80,137 @@ pub struct TrainSummary {
 
 /// Trains per `cfg`; see the module docs for the phases.
 pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, TrainError> {
-    cfg.validate()
-        .map_err(|e| TrainError::Config(e.to_string()))?;
-    // Training episodes run `sim` (the preset with `train_sim`), validation the preset.
-    let sim = cfg.train_sim_config();
-    let val_sim = cfg.sim_config();
-    let run_dir = cfg.run_dir();
-    std::fs::create_dir_all(&run_dir).map_err(|e| TrainError::Io {
-        path: run_dir.display().to_string(),
-        reason: e.to_string(),
-    })?;
-    let config_path = run_dir.join("config.yaml");
-    let yaml = serde_yaml_ng::to_string(cfg).map_err(|e| TrainError::Config(e.to_string()))?;
-    std::fs::write(&config_path, &yaml).map_err(|e| TrainError::Io {
-        path: config_path.display().to_string(),
-        reason: e.to_string(),
-    })?;
-    log::info!("training configuration:\n{yaml}");
-    let started = Instant::now();
-    let net_cfg = cfg.net_config();
-    let mut meta = ModelMetadata::new(&net_cfg, cfg.preset, cfg.scenario, cfg.humans);
-    meta.training = serde_json::to_value(cfg).unwrap_or(serde_json::Value::Null);
-    meta.git_commit = opts.git_commit.clone();
-    meta.il_episodes = cfg.imitation.episodes as u64;
-    let look = cfg.lookahead_config();
-    meta.lookahead = Some(look.clone());
-
-    // 1. Set-up, or restore.
-    let (mut model, mut target, mut memory, mut progress, opt_state) = if opts.resume {
-        let r = checkpoint::load(&run_dir)?.ok_or_else(|| TrainError::Checkpoint {
-            path: checkpoint::checkpoint_dir(&run_dir).display().to_string(),
-            reason: "no checkpoint to resume from".into(),
-        })?;
-        log::info!(
-            "resuming at RL episode {} (imitation done: {})",
-            r.progress.rl_episodes_done,
-            r.progress.imitation_done
-        );
-        (
-            r.model,
-            r.target,
-            r.memory,
-            r.progress,
-            Some(r.optimizer_state),
-        )
+    let mut run = Run::open(cfg, opts)?;
+    let (demos, imitation_loss) = if run.progress.imitation_done {
+        (None, None)
     } else {
-        let _ = std::fs::remove_dir_all(checkpoint::checkpoint_dir(&run_dir));
-        let model = ValueModel::new(&net_cfg, derive_seed(cfg.seed, 0, 0) as i64)
-            .map_err(|e| TrainError::Model(e.to_string()))?;
-        let target = model
-            .try_clone()
-            .map_err(|e| TrainError::Model(e.to_string()))?;
-        (
+        let (stats, loss) = run.imitation(opts)?;
+        (Some(stats), Some(loss))
+    };
+    let last_validation = run.reinforce(opts)?;
+    run.finish(demos, imitation_loss, last_validation)
+}
+
+/// Everything a run holds between its phases: the learner, its target network, the memory,
+/// the optimiser, the log and the progress a checkpoint restores.
+struct Run<'a> {
+    cfg: &'a TrainConfig,
+    /// Training episodes' simulation (the preset with `train_sim`).
+    sim: SimConfig,
+    /// Validation's simulation (the preset as it is).
+    val_sim: SimConfig,
+    look: LookaheadConfig,
+    run_dir: PathBuf,
+    meta: ModelMetadata,
+    model: ValueModel,
+    target: ValueModel,
+    memory: ReplayMemory,
+    progress: Progress,
+    optimizer: Optimizer,
+    csv: CsvLog,
+    started: Instant,
+    /// Seconds spent before this invocation (from the checkpoint).
+    elapsed0: f64,
+}
+
+impl<'a> Run<'a> {
+    /// Phase 1: validates the configuration, writes it into the run directory and builds a
+    /// fresh learner, or restores everything from the checkpoint with `opts.resume`.
+    fn open(cfg: &'a TrainConfig, opts: &RunOptions) -> Result<Self, TrainError> {
+        cfg.validate()?;
+        let run_dir = cfg.run_dir();
+        std::fs::create_dir_all(&run_dir).map_err(|source| TrainError::Io {
+            path: run_dir.clone(),
+            source,
+        })?;
+        let config_path = run_dir.join("config.yaml");
+        let yaml = serde_yaml_ng::to_string(cfg)?;
+        std::fs::write(&config_path, &yaml).map_err(|source| TrainError::Io {
+            path: config_path,
+            source,
+        })?;
+        log::info!("training configuration:\n{yaml}");
+        let net_cfg = cfg.net_config();
+        let mut meta = ModelMetadata::new(&net_cfg, cfg.preset, cfg.scenario, cfg.humans);
+        meta.training = serde_json::to_value(cfg).unwrap_or(serde_json::Value::Null);
+        meta.git_commit = opts.git_commit.clone();
+        meta.il_episodes = cfg.imitation.episodes as u64;
+        let look = cfg.lookahead_config();
+        meta.lookahead = Some(look.clone());
+
+        let (model, mut target, memory, progress, opt_state) = if opts.resume {
+            let r = checkpoint::load(&run_dir)?.ok_or_else(|| TrainError::NoCheckpoint {
+                path: checkpoint::checkpoint_dir(&run_dir),
+            })?;
+            log::info!(
+                "resuming at RL episode {} (imitation done: {})",
+                r.progress.rl_episodes_done,
+                r.progress.imitation_done
+            );
+            (
+                r.model,
+                r.target,
+                r.memory,
+                r.progress,
+                Some(r.optimizer_state),
+            )
+        } else {
+            let _ = std::fs::remove_dir_all(checkpoint::checkpoint_dir(&run_dir));
+            let model = ValueModel::new(&net_cfg, derive_seed(cfg.seed, 0, 0) as i64)?;
+            let target = model.try_clone()?;
+            (
+                model,
+                target,
+                ReplayMemory::new(cfg.memory_capacity, cfg.humans),
+                Progress::default(),
+                None,
+            )
+        };
+        target.set_trainable(false);
+        let csv = CsvLog::open(&run_dir.join("log.csv"), progress.log_bytes)?;
+        let mut optimizer = Optimizer::new(
+            model.var_store(),
+            cfg.optimizer,
+            cfg.imitation.learning_rate,
+            cfg.momentum,
+        );
+        if let Some(state) = opt_state {
+            optimizer
+                .load_state(state)
+                .map_err(|e| TrainError::Checkpoint {
+                    path: checkpoint::checkpoint_dir(&run_dir),
+                    source: e.into(),
+                })?;
+        }
+        Ok(Run {
+            cfg,
+            sim: cfg.train_sim_config(),
+            val_sim: cfg.sim_config(),
+            look,
+            run_dir,
+            meta,
             model,
             target,
-            ReplayMemory::new(cfg.memory_capacity, cfg.humans),
-            Progress::default(),
-            None,
-        )
-    };
-    target.set_trainable(false);
-    let elapsed0 = progress.elapsed_s;
-    let elapsed = |t: &Instant| elapsed0 + t.elapsed().as_secs_f64();
-    let mut csv = CsvLog::open(&run_dir.join("log.csv"), progress.log_bytes)?;
-    let mut optimizer = Optimizer::new(
-        model.var_store(),
-        cfg.optimizer,
-        cfg.imitation.learning_rate,
-        cfg.momentum,
-    );
-    if let Some(state) = opt_state {
-        optimizer
-            .load_state(state)
-            .map_err(|e| TrainError::Checkpoint {
-                path: run_dir.display().to_string(),
-                reason: e,
-            })?;
+            memory,
+            elapsed0: progress.elapsed_s,
+            progress,
+            optimizer,
+            csv,
+            started: Instant::now(),
+        })
     }
 
-    // 2. Imitation.
-    let mut summary_demos = None;
-    let mut imitation_loss = None;
-    if !progress.imitation_done {
+    fn elapsed(&self) -> f64 {
+        self.elapsed0 + self.started.elapsed().as_secs_f64()
+    }
+
+    /// Phase 2: ORCA demonstrations fill the memory, then `epochs` passes of MSE (or the
+    /// weights of `imitation.from_model`); the imitation model is validated and kept as the
+    /// baseline RL must beat. Returns the demonstrations and the first and last epoch's loss.
+    fn imitation(&mut self, opts: &RunOptions) -> Result<(DemoStats, (f64, f64)), TrainError> {
+        let cfg = self.cfg;
         let bar = progress_bar(opts.progress, cfg.imitation.episodes, "demos");
-        let stats =
-            collect_demonstrations(cfg, &mut memory, 2, &bar).map_err(TrainError::Episode)?;
+        let stats = collect_demonstrations(cfg, &mut self.memory, 2, &bar)?;
         bar.finish_and_clear();
         log::info!(
             "demonstrations: {} episodes, {} kept ({} successes), {} transitions",
@@ -173,7 +220,7 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
             stats.transitions
         );
         let epochs = if let Some(path) = &cfg.imitation.from_model {
-            start_from_model(&mut model, path)?;
+            start_from_model(&mut self.model, path)?;
             log::info!(
                 "imitation weights from {} (epochs skipped; the demonstrations fill the memory)",
                 path.display()
@@ -185,24 +232,21 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
         let bar = progress_bar(opts.progress, epochs, "IL");
         let mut first_last = (f64::NAN, f64::NAN);
         for epoch in 0..epochs {
-            let loss = imitation_epoch(cfg, &model, &mut optimizer, &memory, epoch);
+            let loss = imitation_epoch(cfg, &self.model, &mut self.optimizer, &self.memory, epoch);
             if epoch == 0 {
                 first_last.0 = loss;
             }
             first_last.1 = loss;
-            csv.write(&LogRow {
+            let elapsed_s = self.elapsed();
+            self.csv.write(&LogRow {
                 phase: "il_epoch".into(),
                 episode: epoch,
                 loss: Some(loss),
-                elapsed_s: elapsed(&started),
+                elapsed_s,
                 ..Default::default()
             })?;
             bar.set_message(format!("loss {loss:.5}"));
-            log::info!(
-                "imitation epoch {}/{}: loss {loss:.5}",
-                epoch + 1,
-                cfg.imitation.epochs
-            );
+            log::info!("imitation epoch {}/{epochs}: loss {loss:.5}", epoch + 1);
             bar.inc(1);
         }
         bar.finish_and_clear();
@@ -214,223 +258,304 @@ pub fn train(cfg: &TrainConfig, opts: &RunOptions) -> Result<TrainSummary, Train
                 first_last.1
             );
         }
-        target
-            .copy_weights_from(&model)
-            .map_err(|e| TrainError::Model(e.to_string()))?;
-        // The imitation model is validated (RL episode 0) and kept: the baseline RL must beat.
+        self.target.copy_weights_from(&self.model)?;
         if cfg.rl.validation_cases > 0 {
-            validate_and_record(
-                cfg,
-                (&val_sim, &look, &model),
-                &mut csv,
-                &mut progress,
-                elapsed(&started),
-            )?;
-            save_best(
-                &model,
-                &meta,
-                &progress,
-                &run_dir.join("imitation.safetensors"),
-            )?;
-            save_best(&model, &meta, &progress, &run_dir.join("best.safetensors"))?;
+            self.validate_and_record()?;
+            self.save_model("imitation.safetensors")?;
+            self.save_model("best.safetensors")?;
         }
-        progress.imitation_done = true;
-        progress.log_bytes = csv.bytes()?;
-        progress.elapsed_s = elapsed(&started);
-        checkpoint::save(
-            &run_dir, &model, &target, &optimizer, &memory, &progress, &meta,
-        )?;
-        summary_demos = Some(stats);
-        imitation_loss = Some(first_last);
+        self.progress.imitation_done = true;
+        self.checkpoint()?;
+        Ok((stats, first_last))
     }
 
-    // 3. RL.
-    optimizer.set_lr(cfg.rl.learning_rate);
-    let (mut sampler_vs, sampler_net) = acting_copy(&model)?;
-    let mut sampler =
-        LookaheadPolicy::new(sampler_net, &look).map_err(|e| TrainError::Config(e.to_string()))?;
-    let mut backup = match cfg.rl.targets {
-        TargetKind::Td => None,
-        TargetKind::GreedyBackup => {
-            let (vs, net) = acting_copy(&target)?;
-            Some(GreedyBackup::new(vs, net, &look).map_err(TrainError::Config)?)
+    /// Phase 3: RL episodes up to `rl.episodes` (or `opts.stop_after`), each collected,
+    /// stored and learned from ([`Run::rl_episode`]), logged, validated every
+    /// `validation_interval` and checkpointed every `checkpoint_interval`. Returns the last
+    /// validation of this invocation.
+    fn reinforce(&mut self, opts: &RunOptions) -> Result<Option<Metrics>, TrainError> {
+        let cfg = self.cfg;
+        self.optimizer.set_lr(cfg.rl.learning_rate);
+        let mut sampler = Sampler::new(&self.model, &self.target, &self.look, cfg)?;
+        let end = cfg.rl.episodes.min(opts.stop_after.unwrap_or(usize::MAX));
+        let bar = progress_bar(opts.progress, cfg.rl.episodes, "RL");
+        bar.set_position(self.progress.rl_episodes_done as u64);
+        let mut last_validation = None;
+        let mut recent: VecDeque<Outcome> = VecDeque::new();
+        let mut window = (Instant::now(), self.progress.rl_episodes_done);
+        while self.progress.rl_episodes_done < end {
+            let k = self.progress.rl_episodes_done;
+            let (episode, loss, eps) = self.rl_episode(&mut sampler, k)?;
+            // log
+            recent.push_back(episode.outcome);
+            if recent.len() > 100 {
+                recent.pop_front();
+            }
+            let flag = |o: Outcome| Some(f64::from(u8::from(episode.outcome == o)));
+            let elapsed_s = self.elapsed();
+            self.csv.write(&LogRow {
+                phase: "rl".into(),
+                episode: k,
+                epsilon: Some(eps),
+                success: flag(Outcome::Success),
+                collision: flag(Outcome::Collision),
+                timeout: flag(Outcome::Timeout),
+                reward: Some(episode.discounted_return),
+                loss: loss.is_finite().then_some(loss),
+                mean_time: None,
+                elapsed_s,
+            })?;
+            let done = self.progress.rl_episodes_done;
+            let sr = recent.iter().filter(|o| **o == Outcome::Success).count() as f64
+                / recent.len() as f64;
+            bar.set_message(format!("ε {eps:.2} SR(100) {sr:.2} loss {loss:.4}"));
+            if done % 50 == 0 {
+                let per_s = (done - window.1) as f64 / window.0.elapsed().as_secs_f64().max(1e-9);
+                let left = (end - done) as f64 / per_s.max(1e-9);
+                log::info!(
+                    "RL episode {done}: ε {eps:.2}, success rate of the last 100 {sr:.2}, \
+                     loss {loss:.5}, {:.1} episodes/min, {:.0} min to episode {end}",
+                    per_s * 60.0,
+                    left / 60.0
+                );
+                window = (Instant::now(), done);
+            }
+            bar.inc(1);
+            // validate
+            if done % cfg.rl.validation_interval == 0 || done == cfg.rl.episodes {
+                let (m, better) = self.validate_and_record()?;
+                if better {
+                    self.save_model("best.safetensors")?;
+                }
+                last_validation = Some(m);
+            }
+            // checkpoint
+            if done % cfg.checkpoint_interval == 0 || done == end {
+                self.checkpoint()?;
+            }
         }
-    };
-    let discount = cfg.gamma.powf(sim.time_step * sim.robot_v_pref);
-    let end = cfg.rl.episodes.min(opts.stop_after.unwrap_or(usize::MAX));
-    let bar = progress_bar(opts.progress, cfg.rl.episodes, "RL");
-    bar.set_position(progress.rl_episodes_done as u64);
-    let mut last_validation = None;
-    let mut recent: std::collections::VecDeque<Outcome> = std::collections::VecDeque::new();
-    let mut window = (Instant::now(), progress.rl_episodes_done);
-    while progress.rl_episodes_done < end {
-        let k = progress.rl_episodes_done;
+        bar.finish_and_clear();
+        Ok(last_validation)
+    }
+
+    /// RL episode `k`: *collect* one ε-greedy episode while the learner *updates* on the
+    /// memory as it was (with `rl.pipeline`), *store* its states with their targets, copy the
+    /// learner into the sampler and *sync* the target network on its interval. Returns the
+    /// episode, the mean loss of its updates and its ε.
+    fn rl_episode(
+        &mut self,
+        sampler: &mut Sampler,
+        k: usize,
+    ) -> Result<(SampledEpisode, f64, f64), TrainError> {
+        let cfg = self.cfg;
         let eps = epsilon(
             k,
             cfg.rl.epsilon_start,
             cfg.rl.epsilon_end,
             cfg.rl.epsilon_decay_episodes,
         );
+        sampler.policy.set_epsilon(eps)?;
         sampler
-            .set_epsilon(eps)
-            .map_err(|e| TrainError::Config(e.to_string()))?;
-        sampler.seed(derive_seed(cfg.seed, STREAM_EXPLORE, k as u64));
+            .policy
+            .seed(derive_seed(cfg.seed, STREAM_EXPLORE, k as u64));
         let mut world = scenario::generate(
             cfg.scenario,
-            &sim,
+            &self.sim,
             cfg.humans,
             case_seed(Phase::Train, cfg.imitation.episodes + k),
         );
         let mut batch_rng = StdRng::seed_from_u64(derive_seed(cfg.seed, STREAM_BATCHES, k as u64));
-
-        // collect ∥ update (the update uses the memory as of the previous episode).
+        let sim = &self.sim;
         let (episode, loss) = if cfg.rl.pipeline {
+            let (model, optimizer, memory) = (&self.model, &mut self.optimizer, &self.memory);
             std::thread::scope(|s| {
                 let handle = s.spawn(|| {
                     tch::set_num_threads(1);
-                    sample_episode(&mut world, &sim, &mut sampler, cfg.gamma, backup.as_mut())
+                    sampler.sample(&mut world, sim, cfg.gamma)
                 });
-                let loss = update(cfg, &model, &mut optimizer, &memory, &mut batch_rng);
-                (
-                    handle
-                        .join()
-                        .unwrap_or_else(|_| Err("sampler thread panicked".into())),
-                    loss,
-                )
+                let loss = update(cfg, model, optimizer, memory, &mut batch_rng);
+                let episode = handle
+                    .join()
+                    .unwrap_or(Err(EpisodeError::Panicked("sampler")));
+                (episode, loss)
             })
         } else {
-            let ep = sample_episode(&mut world, &sim, &mut sampler, cfg.gamma, backup.as_mut());
-            (ep, f64::NAN)
+            (sampler.sample(&mut world, sim, cfg.gamma), f64::NAN)
         };
-        let episode: SampledEpisode = episode.map_err(TrainError::Episode)?;
-        // store (timeouts only with `store_timeouts` (bootstrapped) or `timeout_penalty`)
+        let episode = episode?;
+        // store (timeouts only with `store_timeouts` (bootstrapped), `timeout_penalty` or
+        // greedy backups)
         if episode.outcome.is_terminal() || cfg.rl.stores_timeouts() {
             let targets = match cfg.rl.targets {
                 TargetKind::GreedyBackup => episode.backups.clone(),
                 TargetKind::Td => {
-                    td_targets(&episode, target.net(), discount, cfg.rl.timeout_target())
+                    let discount = cfg.gamma.powf(sim.time_step * sim.robot_v_pref);
+                    td_targets(
+                        &episode,
+                        self.target.net(),
+                        discount,
+                        cfg.rl.timeout_target(),
+                    )
                 }
             };
-            memory.push(&episode.states, &targets);
+            self.memory.push(&episode.states, &targets);
         }
         let loss = if cfg.rl.pipeline {
             loss
         } else {
-            update(cfg, &model, &mut optimizer, &memory, &mut batch_rng)
-        };
-        sampler_vs
-            .copy(model.var_store())
-            .map_err(|e| TrainError::Model(e.to_string()))?;
-        progress.rl_episodes_done += 1;
-        // sync target
-        if progress.rl_episodes_done % cfg.rl.target_update_interval == 0 {
-            target
-                .copy_weights_from(&model)
-                .map_err(|e| TrainError::Model(e.to_string()))?;
-            if let Some(b) = backup.as_mut() {
-                b.sync(target.var_store()).map_err(TrainError::Model)?;
-            }
-        }
-        // log
-        recent.push_back(episode.outcome);
-        if recent.len() > 100 {
-            recent.pop_front();
-        }
-        let flag = |o: Outcome| Some(f64::from(u8::from(episode.outcome == o)));
-        csv.write(&LogRow {
-            phase: "rl".into(),
-            episode: k,
-            epsilon: Some(eps),
-            success: flag(Outcome::Success),
-            collision: flag(Outcome::Collision),
-            timeout: flag(Outcome::Timeout),
-            reward: Some(episode.discounted_return),
-            loss: loss.is_finite().then_some(loss),
-            mean_time: None,
-            elapsed_s: elapsed(&started),
-        })?;
-        let sr =
-            recent.iter().filter(|o| **o == Outcome::Success).count() as f64 / recent.len() as f64;
-        bar.set_message(format!("ε {eps:.2} SR(100) {sr:.2} loss {loss:.4}"));
-        if progress.rl_episodes_done % 50 == 0 {
-            let per_s = (progress.rl_episodes_done - window.1) as f64
-                / window.0.elapsed().as_secs_f64().max(1e-9);
-            let left = (end - progress.rl_episodes_done) as f64 / per_s.max(1e-9);
-            log::info!(
-                "RL episode {}: ε {eps:.2}, success rate of the last 100 {sr:.2}, loss {loss:.5}, \
-                 {:.1} episodes/min, {:.0} min to episode {end}",
-                progress.rl_episodes_done,
-                per_s * 60.0,
-                left / 60.0
-            );
-            window = (Instant::now(), progress.rl_episodes_done);
-        }
-        bar.inc(1);
-        // eval
-        if progress.rl_episodes_done % cfg.rl.validation_interval == 0
-            || progress.rl_episodes_done == cfg.rl.episodes
-        {
-            let (m, better) = validate_and_record(
+            update(
                 cfg,
-                (&val_sim, &look, &model),
-                &mut csv,
-                &mut progress,
-                elapsed(&started),
-            )?;
-            if better {
-                save_best(&model, &meta, &progress, &run_dir.join("best.safetensors"))?;
+                &self.model,
+                &mut self.optimizer,
+                &self.memory,
+                &mut batch_rng,
+            )
+        };
+        sampler.vs.copy(self.model.var_store())?;
+        self.progress.rl_episodes_done += 1;
+        if self.progress.rl_episodes_done % cfg.rl.target_update_interval == 0 {
+            self.target.copy_weights_from(&self.model)?;
+            if let Some(b) = sampler.backup.as_mut() {
+                b.sync(self.target.var_store())?;
             }
-            last_validation = Some(m);
         }
-        // checkpoint
-        if progress.rl_episodes_done % cfg.checkpoint_interval == 0
-            || progress.rl_episodes_done == end
-        {
-            progress.log_bytes = csv.bytes()?;
-            progress.elapsed_s = elapsed(&started);
-            meta.rl_episodes = progress.rl_episodes_done as u64;
-            meta.validation = progress.last_validation.clone();
-            checkpoint::save(
-                &run_dir, &model, &target, &optimizer, &memory, &progress, &meta,
-            )?;
-        }
+        Ok((episode, loss, eps))
     }
-    bar.finish_and_clear();
-    progress.log_bytes = csv.bytes()?;
-    meta.rl_episodes = progress.rl_episodes_done as u64;
-    meta.validation = progress.last_validation.clone();
-    let model_path = run_dir.join("model.safetensors");
-    model
-        .save(&model_path, &meta)
-        .map_err(|e| TrainError::Model(e.to_string()))?;
-    let best = run_dir.join("best.safetensors");
-    Ok(TrainSummary {
-        run_dir,
-        model_path,
-        best_model_path: best.exists().then_some(best),
-        demos: summary_demos,
-        imitation_loss,
-        rl_episodes_done: progress.rl_episodes_done,
-        last_validation,
-    })
+
+    /// Validates the learner after `progress.rl_episodes_done` RL episodes and logs it: the
+    /// validation that counts (humans at constant velocity, as deployed: it picks
+    /// `best.safetensors`) through [`record_validation`], returned with whether it is the
+    /// best so far; and when the model trains with the simulator's forecast, the same cases
+    /// with it too (CrowdNav's test protocol), logged as `val_forecast`.
+    fn validate_and_record(&mut self) -> Result<(Metrics, bool), TrainError> {
+        let episode = self.progress.rl_episodes_done;
+        if self.look.humans == HumanPrediction::Simulator {
+            let m = validate(self.cfg, &self.val_sim, &self.look, &self.model)?;
+            log::info!(
+                "validation with the simulator's forecast: SR {:.2} CR {:.2} TO {:.2}",
+                m.success_rate,
+                m.collision_rate,
+                m.timeout_rate
+            );
+            let elapsed_s = self.elapsed();
+            self.csv
+                .write(&validation_row("val_forecast", episode, &m, elapsed_s))?;
+        }
+        let deployed = LookaheadConfig {
+            humans: HumanPrediction::ConstantVelocity,
+            ..self.look.clone()
+        };
+        let m = validate(self.cfg, &self.val_sim, &deployed, &self.model)?;
+        let elapsed_s = self.elapsed();
+        let better = record_validation(&mut self.csv, &mut self.progress, &m, elapsed_s)?;
+        Ok((m, better))
+    }
+
+    /// Saves the learner as `name` in the run directory, with metadata describing the
+    /// current progress and last validation.
+    fn save_model(&self, name: &str) -> Result<(), TrainError> {
+        let mut m = self.meta.clone();
+        m.rl_episodes = self.progress.rl_episodes_done as u64;
+        m.validation = self.progress.last_validation.clone();
+        Ok(self.model.save(self.run_dir.join(name), &m)?)
+    }
+
+    /// Writes the checkpoint: learner, target, optimiser, memory, progress (with the log's
+    /// length and the time spent, so a resumed run continues both).
+    fn checkpoint(&mut self) -> Result<(), TrainError> {
+        self.progress.log_bytes = self.csv.bytes()?;
+        self.progress.elapsed_s = self.elapsed();
+        self.meta.rl_episodes = self.progress.rl_episodes_done as u64;
+        self.meta.validation = self.progress.last_validation.clone();
+        checkpoint::save(
+            &self.run_dir,
+            &self.model,
+            &self.target,
+            &self.optimizer,
+            &self.memory,
+            &self.progress,
+            &self.meta,
+        )
+    }
+
+    /// Saves the final model and sums the run up.
+    fn finish(
+        mut self,
+        demos: Option<DemoStats>,
+        imitation_loss: Option<(f64, f64)>,
+        last_validation: Option<Metrics>,
+    ) -> Result<TrainSummary, TrainError> {
+        self.progress.log_bytes = self.csv.bytes()?;
+        self.meta.rl_episodes = self.progress.rl_episodes_done as u64;
+        self.meta.validation = self.progress.last_validation.clone();
+        let model_path = self.run_dir.join("model.safetensors");
+        self.model.save(&model_path, &self.meta)?;
+        let best = self.run_dir.join("best.safetensors");
+        Ok(TrainSummary {
+            model_path,
+            best_model_path: best.exists().then_some(best),
+            demos,
+            imitation_loss,
+            rl_episodes_done: self.progress.rl_episodes_done,
+            last_validation,
+            run_dir: self.run_dir,
+        })
+    }
+}
+
+/// The RL sampler: an acting copy of the learner (its own variables, so it can run on the
+/// second core while the learner updates) and, with `rl.targets: greedy_backup`, the backup
+/// with its copy of the target network.
+struct Sampler {
+    vs: tch::nn::VarStore,
+    policy: LookaheadPolicy,
+    backup: Option<GreedyBackup>,
+}
+
+impl Sampler {
+    fn new(
+        model: &ValueModel,
+        target: &ValueModel,
+        look: &LookaheadConfig,
+        cfg: &TrainConfig,
+    ) -> Result<Self, TrainError> {
+        let (vs, net) = acting_copy(model)?;
+        let policy = LookaheadPolicy::new(net, look)?;
+        let backup = match cfg.rl.targets {
+            TargetKind::Td => None,
+            TargetKind::GreedyBackup => {
+                let (vs, net) = acting_copy(target)?;
+                Some(GreedyBackup::new(vs, net, look)?)
+            }
+        };
+        Ok(Sampler { vs, policy, backup })
+    }
+
+    fn sample(
+        &mut self,
+        world: &mut World,
+        sim: &SimConfig,
+        gamma: f64,
+    ) -> Result<SampledEpisode, EpisodeError> {
+        sample_episode(world, sim, &mut self.policy, gamma, self.backup.as_mut())
+    }
 }
 
 /// Loads the weights of the model file at `path` into `model` (same architecture and
 /// dimensions, or an error).
 fn start_from_model(model: &mut ValueModel, path: &std::path::Path) -> Result<(), TrainError> {
-    let (loaded, meta) = ValueModel::load(path)
-        .map_err(|e| TrainError::Model(format!("imitation.from_model: {e}")))?;
+    let (loaded, meta) = ValueModel::load(path).map_err(|source| TrainError::FromModel {
+        path: path.to_path_buf(),
+        source,
+    })?;
     if &meta.net_config != model.config() {
-        return Err(TrainError::Config(format!(
-            "imitation.from_model: {} holds {:?}, the configuration asks for {:?}",
-            path.display(),
-            meta.net_config,
-            model.config()
-        )));
+        return Err(TrainError::FromModelMismatch {
+            path: path.to_path_buf(),
+            found: Box::new(meta.net_config),
+            expected: Box::new(model.config().clone()),
+        });
     }
-    model
-        .copy_weights_from(&loaded)
-        .map_err(|e| TrainError::Model(e.to_string()))
+    Ok(model.copy_weights_from(&loaded)?)
 }
 
 /// Logs a validation of the model after `progress.rl_episodes_done` RL episodes; returns
@@ -472,21 +597,6 @@ fn validation_row(phase: &str, episode: usize, m: &Metrics, elapsed_s: f64) -> L
         elapsed_s,
         ..Default::default()
     }
-}
-
-/// Saves `model` with metadata describing the current progress and last validation.
-fn save_best(
-    model: &ValueModel,
-    meta: &ModelMetadata,
-    progress: &Progress,
-    path: &std::path::Path,
-) -> Result<(), TrainError> {
-    let mut m = meta.clone();
-    m.rl_episodes = progress.rl_episodes_done as u64;
-    m.validation = progress.last_validation.clone();
-    model
-        .save(path, &m)
-        .map_err(|e| TrainError::Model(e.to_string()))
 }
 
 /// One pass over the memory in shuffled mini-batches; returns the mean MSE.
@@ -573,38 +683,6 @@ fn sgd_step(
     loss.double_value(&[])
 }
 
-/// Validates `model` after `progress.rl_episodes_done` RL episodes and logs it: the validation
-/// that counts (humans at constant velocity, as deployed: it picks `best.safetensors`) through
-/// [`record_validation`], returned with whether it is the best so far; and when the model
-/// trains with the simulator's forecast, the same cases with it too (CrowdNav's test
-/// protocol), logged as `val_forecast`.
-fn validate_and_record(
-    cfg: &TrainConfig,
-    (sim, look, model): (&SimConfig, &LookaheadConfig, &ValueModel),
-    csv: &mut CsvLog,
-    progress: &mut Progress,
-    elapsed_s: f64,
-) -> Result<(Metrics, bool), TrainError> {
-    let episode = progress.rl_episodes_done;
-    if look.humans == HumanPrediction::Simulator {
-        let m = validate(cfg, sim, look, model)?;
-        log::info!(
-            "validation with the simulator's forecast: SR {:.2} CR {:.2} TO {:.2}",
-            m.success_rate,
-            m.collision_rate,
-            m.timeout_rate
-        );
-        csv.write(&validation_row("val_forecast", episode, &m, elapsed_s))?;
-    }
-    let deployed = LookaheadConfig {
-        humans: HumanPrediction::ConstantVelocity,
-        ..look.clone()
-    };
-    let m = validate(cfg, sim, &deployed, model)?;
-    let better = record_validation(csv, progress, &m, elapsed_s)?;
-    Ok((m, better))
-}
-
 /// Greedy episodes on the validation cases (seeds 0..n).
 fn validate(
     cfg: &TrainConfig,
@@ -613,14 +691,13 @@ fn validate(
     model: &ValueModel,
 ) -> Result<Metrics, TrainError> {
     let (_vs, net) = acting_copy(model)?;
-    let mut policy =
-        LookaheadPolicy::new(net, look).map_err(|e| TrainError::Config(e.to_string()))?;
+    let mut policy = LookaheadPolicy::new(net, look)?;
     let mut records = Vec::with_capacity(cfg.rl.validation_cases);
     for i in 0..cfg.rl.validation_cases {
         let seed = case_seed(Phase::Val, i);
         let mut world = scenario::generate(cfg.scenario, sim, cfg.humans, seed);
         let (rec, _) = run_episode(&mut world, sim, &mut policy, i, seed, false)
-            .map_err(|e| TrainError::Episode(e.to_string()))?;
+            .map_err(EpisodeError::from)?;
         records.push(rec);
     }
     Ok(Metrics::from_records(&records))
@@ -633,8 +710,7 @@ fn acting_copy(
 ) -> Result<(tch::nn::VarStore, Box<dyn crate::policy::nets::ValueNet>), TrainError> {
     let mut vs = tch::nn::VarStore::new(tch::Device::Cpu);
     let net = crate::policy::nets::build(&vs.root(), model.config());
-    vs.copy(model.var_store())
-        .map_err(|e| TrainError::Model(e.to_string()))?;
+    vs.copy(model.var_store())?;
     vs.freeze();
     Ok((vs, net))
 }
