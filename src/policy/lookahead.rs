@@ -28,6 +28,7 @@
 use super::actions::{ActionSpace, ActionSpaceConfig, ActionSpaceError};
 use super::nets::ValueNet;
 use super::state::{BatchBuilder, JointState, StateError};
+use super::value_bound::ValueBound;
 use crate::geometry::{heading_of, limit_velocity, swept_min_distance, Vec2};
 use crate::sim::{
     is_collision, step_reward, AgentState, ObservableState, Observation, PolicyError, Preset,
@@ -70,6 +71,10 @@ pub struct LookaheadConfig {
     /// navigator passes unchanged.
     #[serde(default)]
     pub robot_limits: Option<VelocityLimits>,
+    /// Cap each next state's V by the geometric bound of [`ValueBound`] (default: `false`,
+    /// the paper's plain `r + γ̄·V`): scores never chase a value the goal cannot pay.
+    #[serde(default)]
+    pub value_bound: bool,
 }
 
 /// Speed and acceleration limits of a holonomic base (the node's `max_speed`, `max_accel`).
@@ -124,6 +129,7 @@ impl Default for LookaheadConfig {
             humans: HumanPrediction::ConstantVelocity,
             value_after_terminal: true,
             robot_limits: None,
+            value_bound: false,
         }
     }
 }
@@ -182,6 +188,8 @@ pub struct Lookahead {
     rewards: Vec<f64>,
     /// Whether each action's predicted step ends the episode (collision or goal).
     terminal: Vec<bool>,
+    /// [`ValueBound`] of each action's next state (with `value_bound`).
+    bounds: Vec<f64>,
     values: Vec<f32>,
     scores: Vec<f64>,
     /// `[A·N]` attention in sorted-slot order; empty when the network has none.
@@ -212,6 +220,7 @@ impl Lookahead {
             predicted: Vec::new(),
             rewards: Vec::new(),
             terminal: Vec::new(),
+            bounds: Vec::new(),
             values: Vec::new(),
             scores: Vec::new(),
             attention: Vec::new(),
@@ -306,8 +315,13 @@ impl Lookahead {
             }
         }
         self.builder.begin(obs.humans.len());
+        let bound = self
+            .config
+            .value_bound
+            .then(|| ValueBound::new(&self.config.reward, self.config.gamma, dt));
         self.rewards.clear();
         self.terminal.clear();
+        self.bounds.clear();
         self.values.clear();
         self.scores.clear();
         self.attention.clear();
@@ -321,7 +335,11 @@ impl Lookahead {
                         - robot.radius;
                 d_min = d_min.min(d);
             }
-            let reached_goal = (robot.goal - position).norm() < robot.radius;
+            let d_g = (robot.goal - position).norm();
+            let reached_goal = d_g < robot.radius;
+            if let Some(b) = &bound {
+                self.bounds.push(b.at(d_g, robot.v_pref, robot.radius));
+            }
             self.rewards
                 .push(step_reward(&self.config.reward, d_min, reached_goal, dt));
             self.terminal
@@ -355,6 +373,11 @@ impl Lookahead {
         copy_into(&values, a, &mut self.values)?;
         if let Some(att) = attention {
             copy_into(&att, a * self.builder.num_slots(), &mut self.attention)?;
+        }
+        if !self.bounds.is_empty() {
+            for (v, b) in self.values.iter_mut().zip(&self.bounds) {
+                *v = v.min(*b as f32);
+            }
         }
         let future = |terminal: bool| !terminal || self.config.value_after_terminal;
         self.scores.extend(
@@ -686,6 +709,46 @@ mod tests {
         assert_ne!(best, straight);
         // Non-terminal actions are scored as before.
         assert!((without.scores()[best] - with.scores()[best]).abs() < 1e-12);
+    }
+
+    /// A network whose values grow away from the goal (an extrapolation, V = d_g) drives the
+    /// plain lookahead away; capped by the geometric bound, every score falls with the
+    /// distance and the robot heads for its goal.
+    #[test]
+    fn the_value_bound_stops_the_chase_of_an_extrapolated_value() {
+        struct Away;
+        impl ValueNet for Away {
+            fn kind(&self) -> crate::policy::nets::NetKind {
+                crate::policy::nets::NetKind::CamRl
+            }
+            fn forward(&self, batch: &crate::policy::nets::StateBatch) -> Tensor {
+                batch.robot.select(1, 0).shallow_clone()
+            }
+        }
+        let r = robot((0.0, 10.0));
+        let space = ActionSpace::default();
+        let toward = space
+            .index_of(Action::Move {
+                heading: 4,
+                speed: 4,
+            })
+            .unwrap();
+        let away = space
+            .index_of(Action::Move {
+                heading: 12,
+                speed: 4,
+            })
+            .unwrap();
+        let mut plain = Lookahead::new(&LookaheadConfig::default()).unwrap();
+        assert_eq!(plain.evaluate(&Away, &obs(&r, &[])).unwrap(), away);
+        let mut capped = Lookahead::new(&LookaheadConfig {
+            value_bound: true,
+            ..Default::default()
+        })
+        .unwrap();
+        assert_eq!(capped.evaluate(&Away, &obs(&r, &[])).unwrap(), toward);
+        let b = ValueBound::new(&LookaheadConfig::default().reward, 0.9, 0.25);
+        assert!((f64::from(capped.values()[toward]) - b.at(9.75, 1.0, 0.3)).abs() < 1e-6);
     }
 
     #[test]

@@ -27,6 +27,7 @@ pub mod model;
 pub mod nets;
 pub mod oracle;
 pub mod state;
+pub mod value_bound;
 
 pub use actions::{Action, ActionSpace, ActionSpaceConfig, ActionSpaceError};
 pub use limited::Limited;
@@ -38,3 +39,4 @@ pub use lookahead::{
 pub use model::{ModelError, ModelMetadata, ValueModel, MODEL_FORMAT_VERSION};
 pub use oracle::{Oracle, OracleConfig};
 pub use state::{BatchBuilder, JointState, StateError, HUMAN_STATE_LEN, ROBOT_STATE_LEN};
+pub use value_bound::ValueBound;

@@ -90,6 +90,10 @@ pub struct RlConfig {
     pub timeout_penalty: Option<f64>,
     /// What a stored RL state's value target is (default: `td`, the paper's eq. 6).
     pub targets: TargetKind,
+    /// Cap every bootstrapped value — in the TD targets and in the lookahead's scores, in
+    /// training and in the model file — by the geometric bound
+    /// [`crate::policy::ValueBound`] (default: `false`, the paper's plain values).
+    pub value_bound: bool,
     /// How the sampling lookahead predicts the humans' next states (default:
     /// `constant_velocity`, as at test time and on a robot).
     pub lookahead_humans: HumanPrediction,
@@ -189,6 +193,7 @@ impl Default for RlConfig {
             store_timeouts: false,
             timeout_penalty: None,
             targets: TargetKind::Td,
+            value_bound: false,
             lookahead_humans: HumanPrediction::ConstantVelocity,
             lookahead_value_after_terminal: true,
         }
@@ -344,6 +349,7 @@ impl TrainConfig {
             humans: self.rl.lookahead_humans,
             value_after_terminal: self.rl.lookahead_value_after_terminal,
             robot_limits: self.robot_limits,
+            value_bound: self.rl.value_bound,
             ..LookaheadConfig::for_sim(&self.train_sim_config())
         }
     }

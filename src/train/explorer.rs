@@ -3,7 +3,9 @@
 
 use crate::policy::nets::ValueNet;
 use crate::policy::state::{JointState, StateError};
-use crate::policy::{HumanPrediction, Lookahead, LookaheadConfig, LookaheadConfigError};
+use crate::policy::{
+    HumanPrediction, Lookahead, LookaheadConfig, LookaheadConfigError, ValueBound,
+};
 use crate::sim::{
     Observation, Outcome, PolicyError, RobotPolicy, SimConfig, SimError, Simulator, World,
 };
@@ -202,13 +204,15 @@ pub enum TimeoutTarget {
     Terminal(f64),
 }
 
-/// TD targets: `v_i = r_i + γ̄·V_target(s_{i+1})`. The last step of a terminal episode
-/// (success, collision) has `v_last = r_last`; a truncated one (timeout) ends as `timeout` says.
+/// TD targets: `v_i = r_i + γ̄·V_target(s_{i+1})`, with `V_target` capped by `bound` when
+/// given. The last step of a terminal episode (success, collision) has `v_last = r_last`; a
+/// truncated one (timeout) ends as `timeout` says.
 pub fn td_targets(
     episode: &SampledEpisode,
     target: &dyn ValueNet,
     discount: f64,
     timeout: TimeoutTarget,
+    bound: Option<&ValueBound>,
 ) -> Vec<f32> {
     let n = episode.states.len();
     let mut out: Vec<f32> = episode.rewards.clone();
@@ -229,7 +233,11 @@ pub fn td_targets(
             let v: Tensor = target.forward(&batch);
             Vec::try_from(v.reshape([-1])).unwrap_or_default()
         });
-        for (o, v) in out.iter_mut().zip(values.iter()).take(n) {
+        for ((o, v), s) in out.iter_mut().zip(values.iter()).zip(&next).take(n) {
+            let v = match bound {
+                Some(b) => v.min(b.of(s) as f32),
+                None => *v,
+            };
             *o += (discount as f32) * v;
         }
     }
@@ -288,6 +296,7 @@ mod tests {
                 &GoalDistance,
                 f64::from(g),
                 TimeoutTarget::Bootstrap,
+                None,
             );
             assert_eq!(t.len(), 3);
             assert!((t[0] - g * 9.0).abs() < 1e-6, "{outcome:?} {t:?}");
@@ -309,6 +318,7 @@ mod tests {
             &GoalDistance,
             f64::from(g),
             TimeoutTarget::Terminal(-0.1),
+            None,
         );
         assert!((t[0] - g * 9.0).abs() < 1e-6, "{t:?}");
         assert!((t[1] - (-0.05 + g * 8.0)).abs() < 1e-6);
@@ -319,6 +329,7 @@ mod tests {
             &GoalDistance,
             f64::from(g),
             TimeoutTarget::Terminal(-0.1),
+            None,
         );
         assert!(s[2].abs() < 1e-6, "{s:?}");
     }
@@ -350,7 +361,7 @@ mod tests {
             let mut world = scenario::generate(ScenarioKind::Circle, &sim, 5, seed);
             let ep = sample_episode(&mut world, &sim, &mut policy, 0.9, Some(&mut backup)).unwrap();
             assert_eq!(ep.backups.len(), ep.states.len());
-            let td = td_targets(&ep, &GoalDistance, discount, TimeoutTarget::Bootstrap);
+            let td = td_targets(&ep, &GoalDistance, discount, TimeoutTarget::Bootstrap, None);
             for (i, (b, t)) in ep.backups.iter().zip(&td).enumerate() {
                 assert!(
                     (b - t).abs() < 1e-4,
@@ -360,6 +371,43 @@ mod tests {
             }
         }
         assert!(checked > 30, "{checked}");
+    }
+
+    /// A network that overestimates everywhere (V = 10) bootstraps only the bound.
+    #[test]
+    fn the_value_bound_caps_each_bootstrapped_value() {
+        struct Ten;
+        impl ValueNet for Ten {
+            fn kind(&self) -> NetKind {
+                NetKind::CamRl
+            }
+            fn forward(&self, batch: &StateBatch) -> Tensor {
+                batch.robot.select(1, 0).ones_like() * 10.0
+            }
+        }
+        let sim = SimConfig::preset(crate::sim::Preset::Paper);
+        let bound = ValueBound::new(&sim.reward, 0.9, 0.25);
+        let g = 0.5f32;
+        let ep = episode(Outcome::Timeout);
+        let t = td_targets(
+            &ep,
+            &Ten,
+            f64::from(g),
+            TimeoutTarget::Bootstrap,
+            Some(&bound),
+        );
+        for (i, s) in ep
+            .states
+            .iter()
+            .skip(1)
+            .chain([&ep.final_state])
+            .enumerate()
+        {
+            let want = ep.rewards[i] + g * bound.of(s) as f32;
+            assert!((t[i] - want).abs() < 1e-6, "step {i}: {} vs {want}", t[i]);
+        }
+        let free = td_targets(&ep, &Ten, f64::from(g), TimeoutTarget::Bootstrap, None);
+        assert!((free[0] - g * 10.0).abs() < 1e-6);
     }
 
     #[test]

@@ -30,7 +30,7 @@ use super::replay::ReplayMemory;
 use super::schedule::{derive_seed, epsilon};
 use super::TrainError;
 use crate::policy::lookahead::{HumanPrediction, LookaheadConfig, LookaheadPolicy};
-use crate::policy::{ModelMetadata, ValueModel};
+use crate::policy::{ModelMetadata, ValueBound, ValueModel};
 use crate::sim::{case_seed, run_episode, scenario, Metrics, Outcome, Phase, SimConfig, World};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::rngs::StdRng;
@@ -390,11 +390,16 @@ impl<'a> Run<'a> {
                 TargetKind::GreedyBackup => episode.backups.clone(),
                 TargetKind::Td => {
                     let discount = cfg.gamma.powf(sim.time_step * sim.robot_v_pref);
+                    let bound = cfg
+                        .rl
+                        .value_bound
+                        .then(|| ValueBound::new(&sim.reward, cfg.gamma, sim.time_step));
                     td_targets(
                         &episode,
                         self.target.net(),
                         discount,
                         cfg.rl.timeout_target(),
+                        bound.as_ref(),
                     )
                 }
             };
