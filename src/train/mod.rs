@@ -43,7 +43,7 @@ pub enum TrainError {
     Lookahead(#[from] LookaheadConfigError),
     /// A network could not be built, copied or saved.
     #[error("model: {0}")]
-    Model(#[from] ModelError),
+    Model(Box<ModelError>),
     /// Weights could not be copied between networks.
     #[error("copying network weights: {0}")]
     Weights(#[from] tch::TchError),
@@ -53,7 +53,7 @@ pub enum TrainError {
         /// The model file.
         path: PathBuf,
         /// Why it could not be loaded.
-        source: ModelError,
+        source: Box<ModelError>,
     },
     /// `imitation.from_model` holds another architecture than the configuration asks for.
     #[error("imitation.from_model {}: the file holds {found:?}, the configuration asks for {expected:?}", path.display())]
@@ -101,6 +101,12 @@ pub enum TrainError {
     /// The configuration could not be written out as YAML.
     #[error("writing the configuration: {0}")]
     Yaml(#[from] serde_yaml_ng::Error),
+}
+
+impl From<ModelError> for TrainError {
+    fn from(e: ModelError) -> Self {
+        TrainError::Model(Box::new(e))
+    }
 }
 
 /// A boxed error source (file formats and I/O mixed).

@@ -309,7 +309,7 @@ impl<'a> Run<'a> {
             let sr = recent.iter().filter(|o| **o == Outcome::Success).count() as f64
                 / recent.len() as f64;
             bar.set_message(format!("ε {eps:.2} SR(100) {sr:.2} loss {loss:.4}"));
-            if done % 50 == 0 {
+            if done.is_multiple_of(50) {
                 let per_s = (done - window.1) as f64 / window.0.elapsed().as_secs_f64().max(1e-9);
                 let left = (end - done) as f64 / per_s.max(1e-9);
                 log::info!(
@@ -322,7 +322,7 @@ impl<'a> Run<'a> {
             }
             bar.inc(1);
             // validate
-            if done % cfg.rl.validation_interval == 0 || done == cfg.rl.episodes {
+            if done.is_multiple_of(cfg.rl.validation_interval) || done == cfg.rl.episodes {
                 let (m, better) = self.validate_and_record()?;
                 if better {
                     self.save_model("best.safetensors")?;
@@ -330,7 +330,7 @@ impl<'a> Run<'a> {
                 last_validation = Some(m);
             }
             // checkpoint
-            if done % cfg.checkpoint_interval == 0 || done == end {
+            if done.is_multiple_of(cfg.checkpoint_interval) || done == end {
                 self.checkpoint()?;
             }
         }
@@ -418,7 +418,11 @@ impl<'a> Run<'a> {
         };
         sampler.vs.copy(self.model.var_store())?;
         self.progress.rl_episodes_done += 1;
-        if self.progress.rl_episodes_done % cfg.rl.target_update_interval == 0 {
+        if self
+            .progress
+            .rl_episodes_done
+            .is_multiple_of(cfg.rl.target_update_interval)
+        {
             self.target.copy_weights_from(&self.model)?;
             if let Some(b) = sampler.backup.as_mut() {
                 b.sync(self.target.var_store())?;
@@ -549,9 +553,9 @@ impl Sampler {
 /// Loads the weights of the model file at `path` into `model` (same architecture and
 /// dimensions, or an error).
 fn start_from_model(model: &mut ValueModel, path: &std::path::Path) -> Result<(), TrainError> {
-    let (loaded, meta) = ValueModel::load(path).map_err(|source| TrainError::FromModel {
+    let (loaded, meta) = ValueModel::load(path).map_err(|e| TrainError::FromModel {
         path: path.to_path_buf(),
-        source,
+        source: Box::new(e),
     })?;
     if &meta.net_config != model.config() {
         return Err(TrainError::FromModelMismatch {
