@@ -26,6 +26,12 @@ imitation:
   epochs: 50
   learning_rate: 0.01
   safety_space: 0.15
+  # The imitation phase of this schedule, run once (models/runs/sarl/log.csv of the last
+  # session): RL starts from it.
+  from_model: models/imitation/sarl_il.safetensors
+# recipe: eq. 5 with the goal before the discomfort (CrowdNav's order; docs/training.md).
+train_sim:
+  goal_first: true
 rl:
   episodes: 10000
   learning_rate: 0.001
@@ -34,8 +40,10 @@ rl:
   epsilon_end: 0.1
   epsilon_decay_episodes: 5000
   target_update_interval: 50
-  validation_interval: 1000
+  validation_interval: 500
   validation_cases: 300   # recipe: 300, not 100 (standard error 0.05 -> 0.03)
   pipeline: true
   # recipe: a predicted collision or goal is scored by its reward alone (docs/training.md).
   lookahead_value_after_terminal: false
+  # recipe: every bootstrapped value capped by what the goal can still pay (docs/decisions.md).
+  value_bound: true
