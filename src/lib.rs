@@ -8,7 +8,7 @@
 //! Layers, each importing only those above it:
 //!
 //! ```text
-//! geometry → sim → policy → { train, eval } → nav → ros → bag → bin/
+//! geometry → sim → policy → { train, eval } → nav → ros → bag → nodes → bin/
 //! ```
 //!
 //! - [`geometry`]: vectors, angles, the swept-segment distance.
@@ -17,7 +17,11 @@
 //! - [`train`]: imitation learning and TD learning with checkpoints.
 //! - [`eval`]: test sets, reports, statistics, plots.
 //! - [`nav`]: the pure navigation core the ROS node drives.
-//! - `ros` / `bag` (feature `ros`): message mirrors, parameters, the nodes, rosbag2 MCAP.
+//! - `ros` (feature `ros`): generic ROS 2 only — message mirrors, names, `--ros-args`,
+//!   parameters, QoS, participants, time, node start-up.
+//! - `bag` (feature `ros`): the rosbag2 MCAP file format.
+//! - `nodes` (feature `ros`): the two applications, `camrl_nav` (with bag replay) and
+//!   `camrl_crowd_sim` (with recording).
 #![deny(missing_docs)]
 
 #[cfg(feature = "ros")]
@@ -25,6 +29,8 @@ pub mod bag;
 pub mod eval;
 pub mod geometry;
 pub mod nav;
+#[cfg(feature = "ros")]
+pub mod nodes;
 pub mod policy;
 #[cfg(feature = "ros")]
 pub mod ros;

@@ -6,11 +6,12 @@ use std::path::{Path, PathBuf};
 use std::process::Command as Process;
 
 use camrl::bag::{
-    record_episode, replay, BagError, BagMessage, BagReader, BagWriter, ChunkCompression,
-    ReadOptions, RecordConfig, RecordSummary, ReplayConfig, WriterOptions,
+    BagError, BagMessage, BagReader, BagWriter, ChunkCompression, ReadOptions, WriterOptions,
 };
 use camrl::geometry::Vec2;
 use camrl::nav::{NavConfig, Navigator};
+use camrl::nodes::crowd_sim::{record_episode, RecordConfig, RecordSummary};
+use camrl::nodes::nav::{replay, ReplayConfig};
 use camrl::ros::msgs::geometry_msgs::Twist;
 use camrl::ros::msgs::nav_msgs::Odometry;
 use camrl::ros::qos;
@@ -214,7 +215,7 @@ trait TickCommand {
     fn action_command(&self) -> Option<camrl::nav::Command>;
 }
 
-impl TickCommand for camrl::bag::ReplayTick {
+impl TickCommand for camrl::nodes::nav::ReplayTick {
     fn action_command(&self) -> Option<camrl::nav::Command> {
         match self.action {
             camrl::nav::TickAction::Command(c) | camrl::nav::TickAction::Stop(c) => Some(c),

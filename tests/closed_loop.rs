@@ -24,13 +24,10 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use camrl::eval::{evaluate, read_report, EvalError, EvalReport};
+use camrl::nodes::crowd_sim::{eval_spec, CrowdSimConfig, LockstepNavPolicy, SIM_PARAMS};
+use camrl::nodes::nav::{build_policy, NavNodeConfig};
 use camrl::policy::nets::{NetConfig, NetKind};
 use camrl::policy::{ModelMetadata, ValueModel};
-use camrl::ros::nav_params::NavNodeConfig;
-use camrl::ros::nodes::nav_node::build_policy;
-use camrl::ros::nodes::sim_node::eval_spec;
-use camrl::ros::nodes::sim_node::reference::LockstepNavPolicy;
-use camrl::ros::sim_params::{CrowdSimConfig, SIM_PARAMS};
 use camrl::ros::{ParamSet, ParamSource, ParamValue};
 use camrl::sim::{Preset, ScenarioKind};
 

@@ -12,7 +12,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use camrl::ros::nodes::nav_node::{NavNode, NavNodeSetup};
+use camrl::nodes::nav::{NavNode, NavNodeSetup};
 use camrl::ros::{DdsConfig, ParamValue};
 
 fn python() -> std::path::PathBuf {

@@ -12,6 +12,7 @@ mod harness;
 
 use std::time::{Duration, Instant};
 
+use camrl::nodes::nav::{NavNode, NavNodeSetup};
 use camrl::ros::msgs::builtin_interfaces::Time;
 use camrl::ros::msgs::camrl_msgs::TrackedHumanArray;
 use camrl::ros::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus};
@@ -20,7 +21,6 @@ use camrl::ros::msgs::nav_msgs::Odometry;
 use camrl::ros::msgs::people_msgs::{People, Person};
 use camrl::ros::msgs::std_msgs::Header;
 use camrl::ros::msgs::visualization_msgs::MarkerArray;
-use camrl::ros::nodes::nav_node::{NavNode, NavNodeSetup};
 use camrl::ros::{qos, DdsConfig, RosArgs, RosMessage};
 
 use harness::{

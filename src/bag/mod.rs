@@ -1,40 +1,38 @@
-//! Layer `bag`: rosbag2 (Jazzy, MCAP storage) bags — writing, reading, recording a
-//! simulated episode, and replaying a bag offline through the same [`crate::nav::Navigator`]
-//! the `camrl_nav` node runs (DESIGN §1, §7).
+//! Layer `bag`: the rosbag2 (Jazzy, MCAP storage) file format — writing, reading, and
+//! decoding messages by schema name (DESIGN §1, §7).
 //!
 //! Owns: the bag directory format (`<name>_0.mcap` + `metadata.yaml`, [`BagMetadata`]), the
-//! MCAP writer and reader, decoding by schema name ([`BagMessage`]), the recorder and the
-//! replay summary. Does not own: message mirrors and CDR ([`crate::ros::msgs`]), message ↔
-//! `nav` conversions ([`crate::ros::convert`]), the navigator, the simulator or policies.
+//! MCAP writer and reader, and decoding by schema name ([`BagMessage`]). Does not own: message
+//! mirrors and CDR ([`crate::ros::msgs`]), or what an application records or replays: the
+//! simulator's episode recording and the live recorder are in [`crate::nodes::crowd_sim`],
+//! the replay through the navigator in [`crate::nodes::nav`].
 //!
 //! Data flow:
-//! 1. [`record_episode`] runs one simulated episode ([`crate::sim::run_episode`]) and writes
-//!    what `camrl_crowd_sim` publishes each step (`/clock`, `/tf`, `odom`, `humans`,
-//!    `goal_pose`) and the policy's `cmd_vel`, stamped with simulated time, via
-//!    [`BagWriter`];
+//! 1. [`BagWriter`] creates a bag directory, takes topics ([`BagWriter::add_topic`]: type
+//!    name, definition and offered QoS from the mirror) and messages stamped with log times,
+//!    and writes `metadata.yaml` on [`BagWriter::finish`];
 //! 2. [`BagReader`] opens a bag (ours or one from `ros2 bag record`), checks every record,
-//!    and hands out messages in log-time order ([`MessageView`]), decoded on demand;
-//! 3. [`replay`] feeds the input topics to a [`crate::nav::Navigator`] (log time = steady
-//!    clock, `/clock` or log time = ROS clock), ticks every `control_period` and compares the
-//!    commands with the recorded `cmd_vel` ([`ReplaySummary`]).
+//!    and hands out messages in log-time order ([`MessageView`]), decoded on demand.
 //!
 //! ```
-//! use camrl::bag::{record_episode, replay, BagReader, RecordConfig, ReplayConfig};
-//! use camrl::nav::{NavConfig, Navigator};
-//! use camrl::sim::{scenario, OrcaRobot, ScenarioKind, SimConfig};
+//! use camrl::bag::{BagReader, BagWriter, WriterOptions};
+//! use camrl::ros::msgs::geometry_msgs::{Twist, Vector3};
+//! use camrl::ros::qos;
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
-//! let dir = std::env::temp_dir().join(format!("camrl_doc_record_{}", std::process::id()));
+//! let dir = std::env::temp_dir().join(format!("camrl_doc_bag_{}", std::process::id()));
 //! # let _ = std::fs::remove_dir_all(&dir);
-//! let cfg = SimConfig::default();
-//! let mut world = scenario::generate(ScenarioKind::Circle, &cfg, 2, 1000);
-//! let mut orca = OrcaRobot::new(cfg.orca);
-//! let rec = record_episode(&dir, &mut world, &cfg, &mut orca, 0, 1000, &RecordConfig::default())?;
+//! let mut bag = BagWriter::create(&dir, &WriterOptions::default())?;
+//! let cmd_vel = bag.add_topic::<Twist>("/cmd_vel", &qos::COMMAND)?;
+//! let twist = Twist { linear: Vector3::new(0.5, 0.0, 0.0), angular: Vector3::default() };
+//! bag.write(cmd_vel, 1_000_000_000, &twist)?;
+//! bag.finish()?;
 //! let bag = BagReader::open(&dir)?;
-//! let nav_cfg = NavConfig { max_accel: 100.0, ..NavConfig::default() };
-//! let mut nav = Navigator::new(nav_cfg, Box::new(OrcaRobot::new(cfg.orca)))?;
-//! let summary = replay(&bag, &mut nav, &ReplayConfig::default())?;
-//! assert_eq!(summary.compared, rec.episode.steps);
-//! assert!(summary.max_delta.unwrap() < 1e-6);
+//! let msgs: Vec<Twist> = bag
+//!     .messages(&["/cmd_vel"])?
+//!     .iter()
+//!     .map(|m| m.decode_as::<Twist>())
+//!     .collect::<Result<_, _>>()?;
+//! assert_eq!(msgs, [twist]);
 //! # std::fs::remove_dir_all(&dir)?;
 //! # Ok(()) }
 //! ```
@@ -42,8 +40,6 @@
 mod decode;
 mod metadata;
 mod reader;
-mod record;
-mod replay;
 mod scan;
 mod writer;
 
@@ -56,8 +52,6 @@ pub use metadata::{
     TopicMetadata, TopicWithMessageCount, METADATA_FILE, METADATA_VERSION,
 };
 pub use reader::{BagReader, MessageView, ReadOptions, TopicInfo, Truncation};
-pub use record::{record_episode, RecordConfig, RecordSummary, SimTopics};
-pub use replay::{replay, ReplayClock, ReplayConfig, ReplaySummary, ReplayTick, ReplayTopics};
 pub use writer::{BagWriter, ChunkCompression, TopicHandle, WriterOptions};
 
 /// Where a message is stored in a bag.
@@ -242,9 +236,6 @@ pub enum BagError {
         /// The time, s.
         time: f64,
     },
-    /// The navigator configuration is invalid.
-    #[error(transparent)]
-    Nav(#[from] crate::nav::ConfigError),
     /// The simulated episode failed.
     #[error("simulation failed: {0}")]
     Sim(String),

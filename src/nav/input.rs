@@ -1,4 +1,4 @@
-//! Plain input types of the navigation core: what `ros/convert.rs`, the bag replay and the
+//! Plain input types of the navigation core: what the node's input conversion (`nodes/nav/inputs.rs`), the bag replay and the
 //! closed-loop tests hand to [`crate::nav::Navigator`]. SI units, REP-103 axes (x forward,
 //! y left, yaw counter-clockwise), REP-105 frames (`odom` fixed, `base_link` on the robot).
 //!

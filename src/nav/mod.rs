@@ -4,8 +4,8 @@
 //!
 //! It owns input buffering and validation, staleness (two clocks), the goal check, human
 //! selection and prediction, the velocity limits and the "one zero, then silence" output
-//! rule. It does not own message conversion (`ros/convert.rs`), parameter names
-//! (`ros/params.rs`), publishing, or the policy itself (any [`crate::sim::RobotPolicy`]: the
+//! rule. It does not own message conversion (`nodes/nav/inputs.rs`), parameter names
+//! (`nodes/nav/params.rs`), publishing, or the policy itself (any [`crate::sim::RobotPolicy`]: the
 //! learned CAM-RL lookahead, or [`crate::sim::OrcaRobot`]).
 //!
 //! Data flow of one control period:

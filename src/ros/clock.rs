@@ -31,6 +31,21 @@ use super::qos;
 /// The topic of simulated time, before remapping.
 pub const CLOCK_TOPIC: &str = "/clock";
 
+/// `builtin_interfaces/Time` of `secs` seconds (rounded to the nanosecond; saturating; a
+/// non-finite value gives the zero time).
+pub fn time_from_secs(secs: f64) -> Time {
+    if !secs.is_finite() {
+        return Time::default();
+    }
+    // `as` saturates at the i64 range, which `Time::from_nanos` saturates further.
+    Time::from_nanos((secs * 1e9).round() as i64)
+}
+
+/// Seconds of a `Time`.
+pub fn secs_from_time(t: Time) -> f64 {
+    t.as_secs_f64()
+}
+
 /// "No `/clock` message yet" in [`RosClock`]'s atomic.
 const NO_TIME: i64 = i64::MIN;
 
@@ -181,6 +196,15 @@ pub async fn follow_clock(subscription: Subscription<Clock>, clock: RosClock) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn time_round_trips_and_saturates() {
+        let t = time_from_secs(12.25);
+        assert_eq!((t.sec, t.nanosec), (12, 250_000_000));
+        assert_eq!(secs_from_time(t), 12.25);
+        assert_eq!(time_from_secs(f64::NAN), Time::default());
+        assert_eq!(time_from_secs(1e30).sec, i32::MAX);
+    }
 
     fn clock_msg(sec: i32, nanosec: u32) -> Clock {
         Clock {

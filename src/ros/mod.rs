@@ -1,11 +1,13 @@
 //! Layer `ros`: the ROS 2 (Jazzy) plumbing of the camrl nodes, on `ros2-client` 0.12.1 /
 //! RustDDS 0.15.1, kept thin and testable without DDS.
 //!
-//! Owns: message mirrors ([`msgs`]), ROS names and remapping, the `--ros-args` subset,
-//! parameter tables and ROS parameter files, the DDS participant (domain id, loopback
-//! by default), QoS presets ([`qos`]), ROS time ([`RosClock`]), the conversions between
-//! mirrors and `nav`/`sim` types (`convert`, `convert_nav`, `convert_sim`) and the two nodes'
-//! thin plumbing (`nodes`). Does not own: navigation logic (`nav`) or the simulator (`sim`).
+//! Generic ROS only: message mirrors ([`msgs`]), ROS names and remapping, the `--ros-args`
+//! subset, parameter tables, values and ROS parameter files (`params/`), the DDS participant
+//! (domain id, loopback by default), QoS presets ([`qos`]), ROS time ([`RosClock`],
+//! [`time_from_secs`]) and the start-up both node binaries share ([`startup`]). Does not own
+//! any application: the `camrl_nav` and `camrl_crowd_sim` nodes, their parameter tables and
+//! their message conversions live in [`crate::nodes`]; navigation logic in `nav`, the
+//! simulator in `sim`.
 //! It works around the `ros2-client` defects of DESIGN §7: names are resolved here
 //! (no `rt//`), `/clock` is read as `rosgraph_msgs/Clock`, `ROS_DOMAIN_ID` is honoured,
 //! and `--ros-args` and YAML parameters are parsed here.
@@ -34,24 +36,17 @@
 //! ```
 
 mod clock;
-pub mod convert;
-mod convert_nav;
-mod convert_sim;
 pub mod msgs;
 mod names;
-pub mod nav_params;
-pub mod nodes;
-mod param_file;
-mod param_value;
 mod params;
 mod participant;
 pub mod qos;
 mod ros_args;
-pub mod sim_params;
+pub mod startup;
 
 pub use clock::{
-    create_clock_publisher, create_clock_subscription, follow_clock, ClockUpdate, RosClock,
-    CLOCK_TOPIC,
+    create_clock_publisher, create_clock_subscription, follow_clock, secs_from_time,
+    time_from_secs, ClockUpdate, RosClock, CLOCK_TOPIC,
 };
 pub use msgs::{from_cdr, to_cdr, MsgError, RosMessage};
 pub use names::{
@@ -59,8 +54,8 @@ pub use names::{
     validate_topic_name, NameError, NameKind, NameResolver, NodeIdentity, RemapRule, TopicName,
 };
 pub use params::{
-    markdown_table, validate_specs, DefaultValue, ParamError, ParamKind, ParamSet, ParamSource,
-    ParamSpec, ParamValidator, ParamValue, USE_SIM_TIME,
+    describe_params, markdown_table, params_yaml, validate_specs, DefaultValue, ParamError,
+    ParamKind, ParamSet, ParamSource, ParamSpec, ParamValidator, ParamValue, USE_SIM_TIME,
 };
 pub use participant::{
     create_publisher, create_subscription, new_node, DdsConfig, DiscoveryRange, ParticipantError,

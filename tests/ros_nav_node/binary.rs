@@ -4,9 +4,9 @@
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use camrl::nodes::nav::NAV_PARAMS;
 use camrl::ros::msgs::geometry_msgs::Twist;
 use camrl::ros::msgs::visualization_msgs::MarkerArray;
-use camrl::ros::nav_params::NAV_PARAMS;
 use camrl::ros::{markdown_table, qos, ParamSet};
 
 use super::harness::{count_nonzero, root, speed, Collected, Feeder, Peer, Scene, WAIT};

@@ -5,6 +5,7 @@
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use camrl::nodes::nav::{NavNode, NavNodeSetup};
 use camrl::ros::msgs::builtin_interfaces::Time;
 use camrl::ros::msgs::camrl_msgs::{TrackedHuman, TrackedHumanArray};
 use camrl::ros::msgs::geometry_msgs::{
@@ -12,7 +13,6 @@ use camrl::ros::msgs::geometry_msgs::{
 };
 use camrl::ros::msgs::nav_msgs::Odometry;
 use camrl::ros::msgs::std_msgs::Header;
-use camrl::ros::nodes::nav_node::{NavNode, NavNodeSetup};
 use camrl::ros::{
     create_publisher, create_subscription, new_node, qos, DdsConfig, NodeIdentity, ParamValue,
     RosMessage, TopicName,

@@ -161,9 +161,9 @@ impl PolicyArgs {
 /// (defaults < the file's `/**` and `camrl_nav` sections).
 #[cfg(feature = "ros")]
 pub fn nav_config_from_params_file(path: &std::path::Path) -> Result<NavConfig> {
-    use camrl::ros::nav_params::{NavNodeConfig, NAV_PARAMS};
+    use camrl::nodes::nav::{NavNodeConfig, NAV_PARAMS, NODE_NAME};
     use camrl::ros::ParamSet;
-    let fqn = format!("/{}", camrl::ros::nodes::nav_node::NODE_NAME);
+    let fqn = format!("/{NODE_NAME}");
     let set = ParamSet::load(NAV_PARAMS, &fqn, &[path.to_path_buf()], &[])
         .with_context(|| format!("reading {}", path.display()))?;
     let cfg = NavNodeConfig::try_from(&set).with_context(|| format!("{}", path.display()))?;

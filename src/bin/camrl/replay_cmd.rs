@@ -5,11 +5,10 @@
 use crate::common::{PolicyArgs, WorldArgs};
 use crate::eval_cmd::parse_phase;
 use anyhow::{bail, Context, Result};
-use camrl::bag::{
-    record_episode, replay, BagReader, ChunkCompression, ReadOptions, RecordConfig, ReplayClock,
-    ReplayConfig, ReplaySummary, METADATA_FILE,
-};
+use camrl::bag::{BagReader, ChunkCompression, ReadOptions, METADATA_FILE};
 use camrl::nav::{NavConfig, Navigator, TickAction};
+use camrl::nodes::crowd_sim::{record_episode, RecordConfig};
+use camrl::nodes::nav::{replay, ReplayClock, ReplayConfig, ReplaySummary};
 use camrl::policy::ModelMetadata;
 use camrl::sim::{case_seed, scenario, Phase, Preset, SimConfig};
 use clap::Args;

@@ -5,7 +5,8 @@
 //! Jazzy `.msg` file (fixed arrays such as `float64[36]` go through `serde-big-array`).
 //! Owns: the structs, the [`RosMessage`] trait (type name, full definition, RIHS01 hash),
 //! and the CDR codec used outside DDS ([`to_cdr`], [`from_cdr`]: bags, tests). Does not
-//! own: conversions to `nav` types (`ros/convert.rs`) or any DDS entity.
+//! own: conversions to `nav` or `sim` types (`nodes/nav/inputs.rs`, `nodes/nav/outputs.rs`,
+//! `nodes/crowd_sim/messages.rs`) or any DDS entity.
 //!
 //! How a definition is found:
 //! 1. `camrl_msgs` texts are `include_str!`-ed from `msg/msg/*.msg` (their one source);

@@ -1,4 +1,4 @@
-//! `std_msgs`: [`Header`] and [`ColorRGBA`].
+//! `std_msgs`: [`Header`], [`ColorRGBA`] and [`StringMsg`].
 
 use serde::{Deserialize, Serialize};
 
@@ -43,5 +43,35 @@ impl ColorRGBA {
     /// A colour from its channels.
     pub const fn new(r: f32, g: f32, b: f32, a: f32) -> Self {
         Self { r, g, b, a }
+    }
+}
+
+/// `.msg` text of `std_msgs/msg/String` (Jazzy).
+const STRING_MSG: &str = "# This was originally provided as an example message.\n\
+# It is deprecated as of Foxy\n\
+# It is recommended to create your own semantically meaningful message.\n\
+# However if you would like to continue using this please use the equivalent in example_msgs.\n\
+\n\
+string data\n";
+
+/// `std_msgs/msg/String`: the `~/episode` message (JSON text).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct StringMsg {
+    /// The text.
+    pub data: String,
+}
+
+impl ros2_client::Message for StringMsg {}
+
+impl super::RosMessage for StringMsg {
+    const PACKAGE: &'static str = "std_msgs";
+    const NAME: &'static str = "String";
+
+    fn own_definition() -> &'static str {
+        STRING_MSG
+    }
+
+    fn definition() -> &'static str {
+        STRING_MSG
     }
 }

@@ -2,10 +2,10 @@
 //! (`scenario::generate` with the case seeds, `run_episode` → `Simulator::step`), with the
 //! robot driven over DDS by whatever publishes `cmd_vel` (normally `camrl_nav`).
 //!
-//! Owns: the node's set-up, topics and DDS endpoints, and (in `driver.rs`) the lockstep and
-//! free-running drivers, episode sequencing and the report. Does not own: conversions (`convert.rs`, `convert_sim.rs`), parameters
-//! (`sim_params.rs`), the simulator, bags (the bin records through [`SimRecorder`]:
-//! `ros` may not import `bag`).
+//! Owns: the node's set-up and DDS endpoints, and (in `driver.rs`) the lockstep and
+//! free-running drivers, episode sequencing and the report. Does not own: the messages
+//! (`messages.rs`), topic names (`topics.rs`), parameters (`params.rs`), the simulator, or
+//! bags (a [`SimRecorder`], e.g. `recording.rs`'s `BagRecorder`, sees the traffic).
 //!
 //! How a run works ([`run_crowd_sim`]):
 //! 1. the node is created with its parameters declared; publishers of `humans`, `odom`,
@@ -24,7 +24,7 @@
 //!    giving up after `step_timeout`) and returns it; free-running, it publishes, sleeps to
 //!    the next tick of `Δt / rate` wall seconds and takes the newest command;
 //! 5. the command (`Twist`, base frame) is validated (NaN → zero, logged) and rotated into
-//!    the world frame (`convert_sim::sim_command`); `run_episode` steps the world by Δt with it;
+//!    the world frame ([`super::sim_command`]); `run_episode` steps the world by Δt with it;
 //! 6. the outcome is logged and published on `~/episode` (`std_msgs/String`, JSON:
 //!    `{"episode", "episodes", "scenario", "n_humans", "record"}` with `record` an
 //!    `EpisodeRecord`); after the last episode the [`EvalReport`] is returned.
@@ -33,97 +33,30 @@
 //! exactly that state, so a deterministic navigator gives the same episodes on every run
 //! (`docs/closed_loop.md` states the limits).
 
-mod driver;
-pub mod reference;
-
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
 use ros2_client::{Context, Node, NodeOptions, Subscription};
-use serde::{de::DeserializeOwned, Deserialize, Serialize};
+use serde::de::DeserializeOwned;
 
-use self::driver::{Driver, SimIo};
+use super::driver::{Driver, SimIo};
+use super::messages::SimStateMessages;
+use super::params::{CrowdSimConfig, SimParamsError, SIM_PARAMS};
+use super::topics::SimTopics;
 use crate::eval::{EvalError, EvalReport, EvalSpec};
-pub use crate::ros::convert_sim::SimStateMessages;
 use crate::ros::msgs::builtin_interfaces::Time;
 use crate::ros::msgs::geometry_msgs::{Twist, TwistStamped};
-use crate::ros::sim_params::{CrowdSimConfig, SimParamsError, SIM_PARAMS};
+use crate::ros::msgs::std_msgs::StringMsg;
+use crate::ros::startup::NodeSetup;
 use crate::ros::{
-    create_clock_publisher, create_publisher, create_subscription, new_node, qos, NameError,
-    NameResolver, NodeIdentity, ParamSet, ParticipantError, RosArgs, RosError, RosMessage,
-    TopicName, CLOCK_TOPIC,
+    create_clock_publisher, create_publisher, create_subscription, new_node, qos, NodeIdentity,
+    ParamSet, ParticipantError, RosArgs, RosError, RosMessage,
 };
 use crate::sim::{SimError, Trajectory};
 
 /// The node's default base name.
 pub const NODE_NAME: &str = "camrl_crowd_sim";
-
-/// `.msg` text of `std_msgs/msg/String` (Jazzy).
-const STRING_MSG: &str = "# This was originally provided as an example message.\n\
-# It is deprecated as of Foxy\n\
-# It is recommended to create your own semantically meaningful message.\n\
-# However if you would like to continue using this please use the equivalent in example_msgs.\n\
-\n\
-string data\n";
-
-/// `std_msgs/msg/String`: the `~/episode` message (JSON text).
-// NOTE: belongs in `msgs/std_msgs.rs` with its generated definition and hash; kept here
-// until it moves there.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct StringMsg {
-    /// The text.
-    pub data: String,
-}
-
-impl ros2_client::Message for StringMsg {}
-
-impl RosMessage for StringMsg {
-    const PACKAGE: &'static str = "std_msgs";
-    const NAME: &'static str = "String";
-
-    fn own_definition() -> &'static str {
-        STRING_MSG
-    }
-
-    fn definition() -> &'static str {
-        STRING_MSG
-    }
-}
-
-/// The resolved topics of the node.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SimTopics {
-    /// `humans` (`camrl_msgs/TrackedHumanArray`, best effort).
-    pub humans: TopicName,
-    /// `odom` (`nav_msgs/Odometry`, best effort).
-    pub odom: TopicName,
-    /// `goal_pose` (`geometry_msgs/PoseStamped`, reliable).
-    pub goal: TopicName,
-    /// `cmd_vel` (`geometry_msgs/Twist` or `TwistStamped`, reliable), subscribed.
-    pub cmd_vel: TopicName,
-    /// `/tf` (`tf2_msgs/TFMessage`, reliable).
-    pub tf: TopicName,
-    /// `/clock` (`rosgraph_msgs/Clock`, best effort).
-    pub clock: TopicName,
-    /// `~/episode` (`std_msgs/String`, reliable).
-    pub episode: TopicName,
-}
-
-impl SimTopics {
-    /// The node's topic names, resolved and remapped by `names`.
-    pub fn resolve(names: &NameResolver) -> Result<Self, NameError> {
-        Ok(SimTopics {
-            humans: names.resolve("humans")?,
-            odom: names.resolve("odom")?,
-            goal: names.resolve("goal_pose")?,
-            cmd_vel: names.resolve("cmd_vel")?,
-            tf: names.resolve("/tf")?,
-            clock: names.resolve(CLOCK_TOPIC)?,
-            episode: names.resolve("~/episode")?,
-        })
-    }
-}
 
 /// Everything the node needs before touching DDS: identity, topics, parameters, config.
 #[derive(Debug, Clone)]
@@ -174,6 +107,24 @@ impl SimNodeSetup {
     }
 }
 
+impl NodeSetup for SimNodeSetup {
+    const NODE_NAME: &'static str = NODE_NAME;
+    const PARAMS: &'static [crate::ros::ParamSpec] = SIM_PARAMS;
+    type Error = SimSetupError;
+
+    fn from_ros_args(args: &RosArgs) -> Result<Self, SimSetupError> {
+        SimNodeSetup::from_ros_args(args)
+    }
+
+    fn identity(&self) -> &NodeIdentity {
+        &self.identity
+    }
+
+    fn params(&self) -> &ParamSet {
+        &self.params
+    }
+}
+
 /// A command as it arrived.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReceivedCommand {
@@ -185,7 +136,7 @@ pub struct ReceivedCommand {
     pub received: Instant,
 }
 
-/// Where the node reports what it publishes and receives, e.g. a bag writer (the bin's).
+/// Where the node reports what it publishes and receives, e.g. a bag ([`super::BagRecorder`]).
 /// Times are ns on the recording clock: simulated time accumulated over episodes (each
 /// episode's stamps restart at 0; its recording time continues after the previous one).
 pub trait SimRecorder: Send {

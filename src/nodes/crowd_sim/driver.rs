@@ -17,17 +17,18 @@ use std::time::{Duration, Instant};
 
 use ros2_client::Publisher;
 
-use super::{eval_spec, ReceivedCommand, SimNodeError, SimRecorder, SimRun, StringMsg};
+use super::messages::{
+    clock_msg, episode_json, goal_msg, sim_command, state_messages, SimCommand, SimStateMessages,
+};
+use super::node::{eval_spec, ReceivedCommand, SimNodeError, SimRecorder, SimRun};
+use super::params::CrowdSimConfig;
 use crate::eval::EvalReport;
-use crate::ros::convert::{clock_msg, goal_msg};
-use crate::ros::convert_sim::SimStateMessages;
-use crate::ros::convert_sim::{episode_json, sim_command, state_messages, SimCommand};
 use crate::ros::msgs::camrl_msgs::TrackedHumanArray;
 use crate::ros::msgs::geometry_msgs::{PoseStamped, Twist};
 use crate::ros::msgs::nav_msgs::Odometry;
 use crate::ros::msgs::rosgraph_msgs::Clock;
+use crate::ros::msgs::std_msgs::StringMsg;
 use crate::ros::msgs::tf2_msgs::TFMessage;
-use crate::ros::sim_params::CrowdSimConfig;
 use crate::sim::{
     run_episode, scenario, EpisodeRecord, Observation, PolicyError, RobotPolicy, World,
 };

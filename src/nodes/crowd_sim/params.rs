@@ -15,7 +15,7 @@
 
 use std::path::PathBuf;
 
-use super::params::{DefaultValue, ParamError, ParamKind, ParamSet, ParamSpec};
+use crate::ros::{DefaultValue, ParamError, ParamKind, ParamSet, ParamSpec};
 use crate::sim::{Phase, Preset, ScenarioKind, SimConfig};
 
 /// `(name, kind, default, range, doc)` of one static row.
@@ -329,7 +329,7 @@ mod tests {
 
     #[test]
     fn docs_hold_the_generated_parameter_table() {
-        let doc = include_str!("../../docs/closed_loop.md");
+        let doc = include_str!("../../../docs/closed_loop.md");
         let table = crate::ros::markdown_table(ParamSet::new(SIM_PARAMS).expect("set").specs());
         assert!(
             doc.contains(&table),

@@ -26,8 +26,13 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::param_file::{node_key_matches, parse_sections, yaml_kind, Section};
-pub use super::param_value::{DefaultValue, ParamError, ParamKind, ParamSource, ParamValue};
+mod dump;
+mod file;
+mod value;
+
+pub use dump::{describe_params, params_yaml};
+use file::{node_key_matches, parse_sections, yaml_kind, Section};
+pub use value::{DefaultValue, ParamError, ParamKind, ParamSource, ParamValue};
 
 /// The validator closure `ros2_client::NodeOptions::parameter_validator` takes.
 pub type ParamValidator =

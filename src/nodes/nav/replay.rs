@@ -23,13 +23,11 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::PathBuf;
 
-use super::decode::BagMessage;
-use super::reader::{BagReader, MessageView};
-use super::BagError;
+use super::inputs::{goal_input, humans_input, odom_input, people_input};
+use super::outputs::command_from_twist;
+use crate::bag::{BagError, BagMessage, BagReader, MessageView};
 use crate::nav::{Command, GoalInput, HumansInput, NavTime, Navigator, OdomInput, TickAction};
-use crate::ros::convert::{
-    command_from_twist, goal_input, humans_input, odom_input, people_input, secs_from_time,
-};
+use crate::ros::secs_from_time;
 
 /// Topics a replay reads (fully qualified names).
 #[derive(Debug, Clone, PartialEq, Eq)]

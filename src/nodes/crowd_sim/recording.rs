@@ -1,7 +1,10 @@
-//! [`record_episode`]: one simulated episode written as the bag that
-//! `ros2 bag record` would make of `camrl_crowd_sim` driving a robot.
+//! Bags of `camrl_crowd_sim`'s traffic, both named by one [`SimTopics`]:
+//! - [`BagRecorder`]: the live node's [`SimRecorder`] (`record_bag`), every published state,
+//!   received command and `~/episode` message as it happens;
+//! - [`record_episode`]: one simulated episode run in-process, written as the bag that
+//!   `ros2 bag record` would make of `camrl_crowd_sim` driving a robot.
 //!
-//! How an episode is recorded:
+//! How an episode is recorded by [`record_episode`]:
 //! 1. the episode is run by [`crate::sim::run_episode`] itself (so its record is the one
 //!    `camrl sim` prints), with the robot's policy wrapped by a recorder;
 //! 2. before each decision, at simulated time t, the recorder writes what the simulator
@@ -21,56 +24,26 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::metadata::BagMetadata;
-use super::writer::{BagWriter, TopicHandle, WriterOptions};
-use super::BagError;
+use super::messages::{clock_msg, goal_msg, humans_msg, odometry_msg, tf_msg, SimStateMessages};
+use super::node::{ReceivedCommand, SimRecorder};
+use super::params::CrowdSimConfig;
+use super::topics::SimTopics;
+use crate::bag::{BagError, BagMetadata, BagWriter, TopicHandle, WriterOptions};
 use crate::geometry::Vec2;
 use crate::nav::{odom_to_base, Command};
-use crate::ros::convert::{
-    clock_msg, goal_msg, humans_msg, odometry_msg, tf_msg, twist_from_command, BASE_FRAME,
-    ODOM_FRAME,
-};
+use crate::nodes::nav::twist_from_command;
+use crate::nodes::{BASE_FRAME, ODOM_FRAME};
 use crate::ros::msgs::camrl_msgs::TrackedHumanArray;
-use crate::ros::msgs::geometry_msgs::{PoseStamped, Twist};
+use crate::ros::msgs::geometry_msgs::{PoseStamped, Twist, TwistStamped};
 use crate::ros::msgs::nav_msgs::Odometry;
 use crate::ros::msgs::rosgraph_msgs::Clock;
+use crate::ros::msgs::std_msgs::{Header, StringMsg};
 use crate::ros::msgs::tf2_msgs::TFMessage;
 use crate::ros::qos;
 use crate::sim::{
     run_episode, AgentState, EpisodeRecord, ObservableState, Observation, PolicyError, RobotPolicy,
     SimConfig, World,
 };
-
-/// Fully qualified topic names of a recording (defaults: the nodes' names in the root
-/// namespace).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SimTopics {
-    /// Tracked humans (default: `/humans`).
-    pub humans: String,
-    /// Odometry (default: `/odom`).
-    pub odom: String,
-    /// Goal (default: `/goal_pose`).
-    pub goal: String,
-    /// Velocity command (default: `/cmd_vel`).
-    pub cmd_vel: String,
-    /// Simulated clock (default: `/clock`).
-    pub clock: String,
-    /// Transforms (default: `/tf`).
-    pub tf: String,
-}
-
-impl Default for SimTopics {
-    fn default() -> Self {
-        SimTopics {
-            humans: "/humans".into(),
-            odom: "/odom".into(),
-            goal: "/goal_pose".into(),
-            cmd_vel: "/cmd_vel".into(),
-            clock: "/clock".into(),
-            tf: "/tf".into(),
-        }
-    }
-}
 
 /// How an episode is recorded.
 #[derive(Debug, Clone, PartialEq)]
@@ -226,12 +199,12 @@ pub fn record_episode(
     let mut bag = BagWriter::create(dir.as_ref(), &config.writer)?;
     let t = &config.topics;
     let topics = Handles {
-        clock: bag.add_topic::<Clock>(&t.clock, &qos::CLOCK)?,
-        tf: bag.add_topic::<TFMessage>(&t.tf, &qos::TF)?,
-        odom: bag.add_topic::<Odometry>(&t.odom, &qos::SENSOR_DATA)?,
-        humans: bag.add_topic::<TrackedHumanArray>(&t.humans, &qos::SENSOR_DATA)?,
-        goal: bag.add_topic::<PoseStamped>(&t.goal, &qos::RELIABLE)?,
-        cmd_vel: bag.add_topic::<Twist>(&t.cmd_vel, &qos::COMMAND)?,
+        clock: bag.add_topic::<Clock>(t.clock.as_str(), &qos::CLOCK)?,
+        tf: bag.add_topic::<TFMessage>(t.tf.as_str(), &qos::TF)?,
+        odom: bag.add_topic::<Odometry>(t.odom.as_str(), &qos::SENSOR_DATA)?,
+        humans: bag.add_topic::<TrackedHumanArray>(t.humans.as_str(), &qos::SENSOR_DATA)?,
+        goal: bag.add_topic::<PoseStamped>(t.goal.as_str(), &qos::RELIABLE)?,
+        cmd_vel: bag.add_topic::<Twist>(t.cmd_vel.as_str(), &qos::COMMAND)?,
     };
     let policy_name = policy.name();
     let mut recorder = Recorder {
@@ -278,4 +251,102 @@ pub fn record_episode(
         episode,
         metadata,
     })
+}
+
+/// Records the live node's traffic into a rosbag2 MCAP bag ([`SimRecorder`] over
+/// [`BagWriter`]); [`BagRecorder::finish`] completes the bag, also after a failed run, so
+/// that what was recorded stays readable.
+pub struct BagRecorder {
+    writer: BagWriter,
+    clock: TopicHandle,
+    goal: TopicHandle,
+    humans: TopicHandle,
+    odom: TopicHandle,
+    tf: TopicHandle,
+    cmd_vel: TopicHandle,
+    episode: TopicHandle,
+    stamped: bool,
+    base_frame: String,
+}
+
+impl BagRecorder {
+    /// Creates the bag directory `dir` (it must not exist) with the node's topics and the
+    /// run's scenario in `custom_data`.
+    pub fn create(
+        dir: &Path,
+        topics: &SimTopics,
+        config: &CrowdSimConfig,
+    ) -> Result<Self, BagError> {
+        let mut writer = BagWriter::create(dir, &WriterOptions::default())?;
+        let clock = writer.add_topic::<Clock>(topics.clock.as_str(), &qos::CLOCK)?;
+        let goal = writer.add_topic::<PoseStamped>(topics.goal.as_str(), &qos::RELIABLE)?;
+        let humans =
+            writer.add_topic::<TrackedHumanArray>(topics.humans.as_str(), &qos::SENSOR_DATA)?;
+        let odom = writer.add_topic::<Odometry>(topics.odom.as_str(), &qos::SENSOR_DATA)?;
+        let tf = writer.add_topic::<TFMessage>(topics.tf.as_str(), &qos::TF)?;
+        let cmd_vel = if config.stamped_cmd_vel {
+            writer.add_topic::<TwistStamped>(topics.cmd_vel.as_str(), &qos::COMMAND)?
+        } else {
+            writer.add_topic::<Twist>(topics.cmd_vel.as_str(), &qos::COMMAND)?
+        };
+        let episode = writer.add_topic::<StringMsg>(topics.episode.as_str(), &qos::RELIABLE)?;
+        writer.set_custom_data("camrl.scenario", config.scenario.to_string());
+        writer.set_custom_data("camrl.preset", config.sim.preset.to_string());
+        writer.set_custom_data("camrl.humans", config.n_humans.to_string());
+        writer.set_custom_data("camrl.first_case", config.first_case.to_string());
+        Ok(BagRecorder {
+            writer,
+            clock,
+            goal,
+            humans,
+            odom,
+            tf,
+            cmd_vel,
+            episode,
+            stamped: config.stamped_cmd_vel,
+            base_frame: config.base_frame.clone(),
+        })
+    }
+
+    /// The bag directory.
+    pub fn dir(&self) -> &Path {
+        self.writer.dir()
+    }
+
+    /// Writes the footer and `metadata.yaml`.
+    pub fn finish(self) -> Result<BagMetadata, BagError> {
+        self.writer.finish()
+    }
+}
+
+impl SimRecorder for BagRecorder {
+    fn state(&mut self, t: u64, m: &SimStateMessages) -> Result<(), String> {
+        let w = &mut self.writer;
+        w.write(self.clock, t, &m.clock)
+            .and_then(|()| w.write(self.goal, t, &m.goal))
+            .and_then(|()| w.write(self.humans, t, &m.humans))
+            .and_then(|()| w.write(self.odom, t, &m.odom))
+            .and_then(|()| w.write(self.tf, t, &m.tf))
+            .map_err(|e| e.to_string())
+    }
+
+    fn command(&mut self, t: u64, cmd: &ReceivedCommand) -> Result<(), String> {
+        let result = match (self.stamped, cmd.stamp) {
+            (true, Some(stamp)) => {
+                let msg = TwistStamped {
+                    header: Header::new(stamp, self.base_frame.clone()),
+                    twist: cmd.twist,
+                };
+                self.writer.write(self.cmd_vel, t, &msg)
+            }
+            _ => self.writer.write(self.cmd_vel, t, &cmd.twist),
+        };
+        result.map_err(|e| e.to_string())
+    }
+
+    fn episode(&mut self, t: u64, msg: &StringMsg) -> Result<(), String> {
+        self.writer
+            .write(self.episode, t, msg)
+            .map_err(|e| e.to_string())
+    }
 }

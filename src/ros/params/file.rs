@@ -11,7 +11,7 @@ use std::path::Path;
 
 use serde_yaml_ng::Value as Yaml;
 
-use super::param_value::ParamError;
+use super::value::ParamError;
 
 /// One `ros__parameters` section of a file, flattened.
 pub(crate) struct Section {

@@ -28,19 +28,19 @@ use std::time::{Duration, Instant};
 
 use ros2_client::Publisher;
 
-use super::super::convert::{time_from_secs, twist_from_command, twist_stamped_from_command};
-use super::super::convert_nav::{
-    age_value, diagnostic_level, diagnostics_msg, markers_msg, DiagnosticsReport, MarkerScene,
+use super::outputs::{
+    age_value, diagnostic_level, diagnostics_msg, markers_msg, twist_from_command,
+    twist_stamped_from_command, DiagnosticsReport, MarkerScene,
 };
-use super::super::msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
-use super::super::msgs::geometry_msgs::{Twist, TwistStamped};
-use super::super::msgs::visualization_msgs::MarkerArray;
-use super::super::nav_params::NavNodeConfig;
-use super::super::RosClock;
+use super::params::NavNodeConfig;
 use crate::nav::{
     Command, GoalInput, HumanTrack, HumansInput, InputKind, NavTime, Navigator, OdomInput,
     TickAction, TickOutput,
 };
+use crate::ros::msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
+use crate::ros::msgs::geometry_msgs::{Twist, TwistStamped};
+use crate::ros::msgs::visualization_msgs::MarkerArray;
+use crate::ros::{time_from_secs, RosClock};
 
 /// What the subscription tasks (and the parameter callback) send to the control thread.
 #[derive(Debug)]

@@ -1,10 +1,7 @@
-//! The `camrl_nav` node's output messages built from `nav` types: the RViz
-//! [`MarkerArray`] of a decision ([`markers_msg`]) and the `/diagnostics` report
-//! ([`diagnostics_msg`]). Pure functions, no DDS, no clocks (the caller passes stamps).
-//!
-//! Input conversions (`TrackedHumanArray`, `People`, `Odometry`, `PoseStamped` → nav inputs,
-//! `Command` → `Twist`/`TwistStamped`) live in `convert.rs`; these two belong there too and
-//! sit here only while that file has another owner.
+//! The `camrl_nav` node's output messages built from `nav` types: `cmd_vel` (`Twist` or
+//! `TwistStamped`) of a [`Command`], the RViz [`MarkerArray`] of a decision ([`markers_msg`])
+//! and the `/diagnostics` report ([`diagnostics_msg`]). Pure functions, no DDS, no clocks
+//! (the caller passes stamps).
 //!
 //! Markers, all in the odom frame, after one `DELETEALL` so that humans who left disappear:
 //! 1. `robot`: a flat cylinder of the robot radius at the odometry position;
@@ -16,13 +13,41 @@
 //!    the distance covered in one second);
 //! 5. `goal`: a flat cylinder of the goal tolerance at the goal.
 
-use super::msgs::builtin_interfaces::Time;
-use super::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
-use super::msgs::geometry_msgs::{Point, Pose, Quaternion, Vector3};
-use super::msgs::std_msgs::{ColorRGBA, Header};
-use super::msgs::visualization_msgs::{Marker, MarkerArray};
 use crate::geometry::Vec2;
-use crate::nav::{HumanAttention, HumanTrack, InputKind, NavError};
+use crate::nav::{Command, HumanAttention, HumanTrack, InputKind, NavError};
+use crate::ros::msgs::builtin_interfaces::Time;
+use crate::ros::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+use crate::ros::msgs::geometry_msgs::{Point, Pose, Quaternion, Twist, TwistStamped, Vector3};
+use crate::ros::msgs::std_msgs::{ColorRGBA, Header};
+use crate::ros::msgs::visualization_msgs::{Marker, MarkerArray};
+use crate::ros::time_from_secs;
+
+/// The `cmd_vel` `geometry_msgs/Twist` of a base-frame command.
+pub fn twist_from_command(cmd: &Command) -> Twist {
+    Twist {
+        linear: Vector3::new(cmd.vx, cmd.vy, 0.0),
+        angular: Vector3::new(0.0, 0.0, cmd.wz),
+    }
+}
+
+/// The `cmd_vel` `geometry_msgs/TwistStamped` of a base-frame command, stamped with the
+/// command's planning time, in `frame_id` (normally [`crate::nodes::BASE_FRAME`]).
+pub fn twist_stamped_from_command(cmd: &Command, frame_id: &str) -> TwistStamped {
+    TwistStamped {
+        header: Header::new(time_from_secs(cmd.stamp), frame_id),
+        twist: twist_from_command(cmd),
+    }
+}
+
+/// The base-frame command a `Twist` carries (planar part), stamped `stamp` (s).
+pub fn command_from_twist(msg: &Twist, stamp: f64) -> Command {
+    Command {
+        vx: msg.linear.x,
+        vy: msg.linear.y,
+        wz: msg.angular.z,
+        stamp,
+    }
+}
 
 /// What one decision shows in RViz (odom frame, SI units).
 #[derive(Debug, Clone, Copy)]

@@ -21,9 +21,9 @@
 //!    [`Navigator`];
 //! 3. the node, its publishers and subscriptions are created on the caller's
 //!    `ros2_client::Context`, the spinner and one async task per subscription are spawned on
-//!    the current tokio runtime, and the control thread (`nav_control.rs`) takes the
+//!    the current tokio runtime, and the control thread (`control.rs`) takes the
 //!    navigator and the publishers;
-//! 4. each subscription task converts its message (`convert.rs`), checks the frame, stamps the
+//! 4. each subscription task converts its message (`inputs.rs`), checks the frame, stamps the
 //!    steady receive time and hands it over without blocking; undecodable messages and wrong
 //!    frames become rejections (the robot stops);
 //! 5. [`NavNode::shutdown`] stops the tasks and the thread, drops the node and awaits the
@@ -39,27 +39,24 @@ use ros2_client::{Context, Node, NodeOptions, ReadError, Subscription};
 use serde::de::DeserializeOwned;
 use tokio::task::JoinHandle;
 
-use super::super::convert::{check_frame, goal_input, humans_input, odom_input, people_input};
-use super::super::msgs::camrl_msgs::TrackedHumanArray;
-use super::super::msgs::diagnostic_msgs::DiagnosticArray;
-use super::super::msgs::geometry_msgs::{PoseStamped, Twist, TwistStamped};
-use super::super::msgs::nav_msgs::Odometry;
-use super::super::msgs::people_msgs::People;
-use super::super::msgs::visualization_msgs::MarkerArray;
-use super::super::nav_params::{
-    InputFormat, NavNodeConfig, NavParamsError, NavPolicyChoice, NAV_PARAMS,
-};
-use super::super::{
-    create_clock_subscription, create_publisher, create_subscription, follow_clock, new_node, qos,
-    NameError, NameResolver, NodeIdentity, ParamError, ParamSet, ParamValidator, ParamValue,
-    ParticipantError, RosArgs, RosArgsError, RosClock, TopicName, CLOCK_TOPIC,
-};
-use super::nav_control::{
-    CmdVelPublisher, Control, Event, Identity, LogThrottle, Outputs, LOG_PERIOD,
-};
+use super::control::{CmdVelPublisher, Control, Event, Identity, LogThrottle, Outputs, LOG_PERIOD};
+use super::inputs::{check_frame, goal_input, humans_input, odom_input, people_input};
+use super::params::{InputFormat, NavNodeConfig, NavParamsError, NavPolicyChoice, NAV_PARAMS};
 use crate::nav::{ConfigError, InputKind, Navigator};
 use crate::policy::{
     load_policy, LoadPolicyError, LookaheadConfigError, ModelError, VelocityLimits,
+};
+use crate::ros::msgs::camrl_msgs::TrackedHumanArray;
+use crate::ros::msgs::diagnostic_msgs::DiagnosticArray;
+use crate::ros::msgs::geometry_msgs::{PoseStamped, Twist, TwistStamped};
+use crate::ros::msgs::nav_msgs::Odometry;
+use crate::ros::msgs::people_msgs::People;
+use crate::ros::msgs::visualization_msgs::MarkerArray;
+use crate::ros::startup::NodeSetup;
+use crate::ros::{
+    create_clock_subscription, create_publisher, create_subscription, follow_clock, new_node, qos,
+    NameError, NameResolver, NodeIdentity, ParamError, ParamSet, ParamValidator, ParamValue,
+    ParticipantError, RosArgs, RosArgsError, RosClock, TopicName, CLOCK_TOPIC,
 };
 use crate::sim::{OrcaParams, OrcaRobot, Preset, RobotPolicy, SimConfig};
 
@@ -211,8 +208,26 @@ impl NavNodeSetup {
         overrides: &[(&str, ParamValue)],
     ) -> Result<Self, NavNodeError> {
         let identity = NodeIdentity::new(namespace, name)?;
-        let params = super::super::nav_params::params_with(overrides)?;
+        let params = super::params::params_with(overrides)?;
         Self::new(NameResolver::new(identity, Vec::new()), params)
+    }
+}
+
+impl NodeSetup for NavNodeSetup {
+    const NODE_NAME: &'static str = NODE_NAME;
+    const PARAMS: &'static [crate::ros::ParamSpec] = NAV_PARAMS;
+    type Error = NavNodeError;
+
+    fn from_ros_args(args: &RosArgs) -> Result<Self, NavNodeError> {
+        NavNodeSetup::from_ros_args(args)
+    }
+
+    fn identity(&self) -> &NodeIdentity {
+        &self.identity
+    }
+
+    fn params(&self) -> &ParamSet {
+        &self.params
     }
 }
 
@@ -606,7 +621,7 @@ mod tests {
 
     #[test]
     fn parameter_updates_revalidate_the_whole_config_and_refuse_static_changes() {
-        let params = super::super::super::nav_params::params_with(&[]).expect("params");
+        let params = super::super::params::params_with(&[]).expect("params");
         let (tx, rx) = sync_channel(4);
         let action = parameter_action(params, tx);
         // Declaration replays every current value: accepted, nothing sent.

@@ -282,7 +282,7 @@ pub enum ParamError {
         /// What is wrong.
         reason: &'static str,
     },
-    /// A broken table row (a programming error, caught by [`validate_specs`](super::params::validate_specs)).
+    /// A broken table row (a programming error, caught by [`validate_specs`](super::validate_specs)).
     #[error("parameter table row {name:?}: {reason}")]
     InvalidSpec {
         /// The row's name.

@@ -3,28 +3,29 @@
 //! `camrl_crowd_sim` + `camrl_nav` run over DDS, without DDS.
 //!
 //! Owns: the replay of what the node receives and does per lockstep step. Does not own the
-//! navigator, the conversions or the policy (the node's own [`Navigator`], `convert.rs`,
-//! `convert_sim.rs` and [`crate::ros::nodes::nav_node::build_policy`] are used as they are).
+//! navigator, the conversions or the policy (the node's own [`Navigator`], `messages.rs`,
+//! the `camrl_nav` input conversions and [`crate::nodes::nav::build_policy`] are used as
+//! they are).
 //!
 //! One step of [`LockstepNavPolicy::act`], mirroring the node pair:
-//! 1. the simulator's messages of the instant are built (`convert_sim::state_messages`, yaw 0) and
-//!    converted as the node converts them (`convert_sim::nav_inputs`: `float32` human radii included);
+//! 1. the simulator's messages of the instant are built ([`super::state_messages`], yaw 0) and
+//!    converted as the node converts them ([`super::nav_inputs`]: `float32` human radii included);
 //! 2. on the first step of an episode the goal goes in first, as `camrl_crowd_sim` publishes
 //!    it `episode_settle` seconds before the first state; then the goal (re-published every
 //!    step), humans and odometry;
 //! 3. [`Navigator::tick`] runs at the pair's stamp, computed as the node computes it
 //!    (`stamp_ns as f64 · 1e-9`); a stop or silence is a zero command, as the lockstep node
 //!    publishes it;
-//! 4. the command goes through `Twist` and back into the world frame (`convert_sim::sim_command`).
+//! 4. the command goes through `Twist` and back into the world frame ([`super::sim_command`]).
 //!
 //! The navigator lives across episodes, as in the node: its state at an episode's start
 //! (e.g. the last command, the acceleration limit's reference) comes from the previous
 //! episode. Run the cases in order on one worker (`evaluate(…, threads = 1, …)`) to
 //! reproduce a node run that started with those cases.
 
+use super::messages::{nav_inputs, sim_command, state_messages};
 use crate::nav::{Command, ConfigError, NavConfig, NavTime, Navigator, TickAction};
-use crate::ros::convert::twist_from_command;
-use crate::ros::convert_sim::{nav_inputs, sim_command, state_messages};
+use crate::nodes::nav::twist_from_command;
 use crate::sim::{Observation, PolicyError, RobotPolicy};
 
 /// `camrl_nav` in lockstep, in process (see the module docs).
@@ -103,7 +104,7 @@ impl RobotPolicy for LockstepNavPolicy {
         self.nav.set_goal(goal, steady).map_err(input_error)?;
         self.nav.set_humans(humans, steady).map_err(input_error)?;
         self.nav.set_odom(odom, steady).map_err(input_error)?;
-        // NOTE: the node's pair stamp, computed as `nav_control.rs` computes it.
+        // NOTE: the node's pair stamp, computed as the control thread (`nodes/nav/control.rs`) computes it.
         let stamp = msgs.humans.header.stamp.to_nanos() as f64 * 1e-9;
         let out = self.nav.tick(NavTime { stamp, steady });
         let cmd = match out.action {

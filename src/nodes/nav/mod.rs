@@ -1,0 +1,37 @@
+//! `camrl_nav`: the CAM-RL crowd navigation node and its offline replay.
+//!
+//! Owns the node's parameter table ([`NAV_PARAMS`] → [`NavNodeConfig`]), the conversions of
+//! its input messages into `nav` inputs ([`humans_input`], …) and of `nav` outputs into its
+//! messages ([`twist_from_command`], [`markers_msg`], [`diagnostics_msg`]), the control
+//! thread, the DDS node ([`NavNode`]) and [`replay`], which plays a bag through the same
+//! [`crate::nav::Navigator`]. Does not own the navigation logic (`nav`) or any generic ROS
+//! plumbing (`ros`).
+//!
+//! Data flow of the live node:
+//! 1. [`NavNodeSetup`] turns `--ros-args` into a validated [`NavNodeConfig`] and resolved
+//!    [`NavTopics`];
+//! 2. [`build_policy`] makes the robot policy (a model file through
+//!    [`crate::policy::load_policy`], or ORCA);
+//! 3. [`NavNode::start`] subscribes, converts every message (`inputs.rs`) and hands it to the
+//!    control thread (`control.rs`), which ticks the navigator on its schedule and publishes
+//!    what `outputs.rs` builds.
+
+mod control;
+mod inputs;
+mod node;
+mod outputs;
+mod params;
+mod replay;
+
+pub use inputs::{
+    check_frame, goal_input, humans_input, odom_input, people_input, person_id, ConvertError,
+};
+pub use node::{build_policy, NavNode, NavNodeError, NavNodeSetup, NavTopics, NODE_NAME};
+pub use outputs::{
+    age_value, command_from_twist, diagnostic_level, diagnostics_msg, markers_msg,
+    twist_from_command, twist_stamped_from_command, DiagnosticsReport, MarkerScene,
+};
+pub use params::{
+    params_with, InputFormat, NavNodeConfig, NavParamsError, NavPolicyChoice, NAV_PARAMS,
+};
+pub use replay::{replay, ReplayClock, ReplayConfig, ReplaySummary, ReplayTick, ReplayTopics};
