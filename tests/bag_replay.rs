@@ -210,6 +210,34 @@ fn replaying_the_orca_episode_reproduces_its_commands() {
     }
 }
 
+#[test]
+fn replaying_the_orca_episode_in_lockstep_reproduces_its_commands() {
+    // The node's `tick_on_input` schedule: one tick per state (odometry + humans with one
+    // stamp), the first one after the first goal, each at its state's stamp.
+    let tmp = tempfile::tempdir().unwrap();
+    let (bag_dir, rec, _) = record(tmp.path());
+    let bag = BagReader::open(&bag_dir).unwrap();
+    let cfg = SimConfig::default();
+    let mut nav = Navigator::new(loose_nav(), Box::new(OrcaRobot::new(cfg.orca))).unwrap();
+    let config = ReplayConfig {
+        lockstep: true,
+        keep_ticks: true,
+        ..ReplayConfig::default()
+    };
+    let s = replay(&bag, &mut nav, &config).unwrap();
+    assert!(!s.sim_clock, "lockstep decides at the pair's stamp");
+    let steps = rec.episode.steps;
+    assert_eq!(s.ticks, steps + 1);
+    assert_eq!((s.compared, s.recorded_only, s.replayed_only), (steps, 0, 1));
+    assert!(s.rejected.is_empty());
+    let max = s.max_delta.unwrap();
+    assert!(max < 1e-6, "max |Δcmd| {max}\n{s}");
+    for (k, t) in s.tick_log.iter().enumerate() {
+        assert!((t.stamp - k as f64 * cfg.time_step).abs() < 1e-9, "{k}: {t:?}");
+        assert_eq!(t.stamp, t.time, "a recorded episode logs each state at its stamp");
+    }
+}
+
 /// The command a tick published, if any.
 trait TickCommand {
     fn action_command(&self) -> Option<camrl::nav::Command>;

@@ -6,10 +6,10 @@
 //! DDS readers never wait for it: the subscription tasks only convert, stamp the receive time
 //! and `try_send` (a full channel drops the message and counts it).
 //!
-//! One iteration of the loop:
-//! 1. timer mode: wait for the next event until the next tick deadline (steady clock,
-//!    `control_period`, no drift; a late tick skips missed periods instead of bursting);
-//!    lockstep mode (`tick_on_input`): wait for the next event only;
+//! One iteration of the loop (when to tick is `schedule.rs`'s, shared with the bag replay):
+//! 1. timer mode: wait for the next event until the next tick deadline ([`TimerSchedule`]:
+//!    steady clock, `control_period`, no drift; a late tick skips missed periods instead of
+//!    bursting); lockstep mode (`tick_on_input`, [`Lockstep`]): wait for the next event only;
 //! 2. an input event goes into the navigator (`set_odom`/`set_humans`/`set_goal`) with its
 //!    steady receive time; a rejected message (wrong frame, undecodable) replaces that input
 //!    with an invalid one, so the navigator stops just as for a NaN;
@@ -33,6 +33,7 @@ use super::outputs::{
     twist_stamped_from_command, DiagnosticsReport, MarkerScene,
 };
 use super::params::NavNodeConfig;
+use super::schedule::{pair_time, Lockstep, PairInput, TimerSchedule};
 use crate::nav::{
     Command, GoalInput, HumanTrack, HumansInput, InputKind, NavTime, Navigator, OdomInput,
     TickAction, TickOutput,
@@ -128,26 +129,6 @@ impl LogThrottle {
 /// How often a repeated failure is logged.
 pub(super) const LOG_PERIOD: Duration = Duration::from_secs(5);
 
-/// Lockstep pairing: the newest stamps of odometry and humans, and the last decided one.
-#[derive(Debug, Default)]
-struct Pairing {
-    odom: Option<i64>,
-    humans: Option<i64>,
-    decided: Option<i64>,
-    /// A complete pair that waits for the first goal.
-    waiting_for_goal: Option<i64>,
-}
-
-impl Pairing {
-    /// The stamp of a new complete pair, if this update made one.
-    fn complete(&mut self) -> Option<i64> {
-        match (self.odom, self.humans) {
-            (Some(o), Some(h)) if o == h && self.decided != Some(o) => Some(o),
-            _ => None,
-        }
-    }
-}
-
 /// Counters reported in `/diagnostics`.
 #[derive(Debug, Default)]
 struct Counters {
@@ -180,7 +161,7 @@ pub(super) struct Control {
     goal: Option<GoalInput>,
     /// Per input (odom, humans, goal): why the node rejected its newest message.
     rejections: [Option<String>; 3],
-    pairing: Pairing,
+    lockstep: Lockstep,
     counters: Counters,
     last_report: Option<f64>,
     last_state: Option<(u8, &'static str)>,
@@ -232,7 +213,7 @@ impl Control {
             odom: None,
             goal: None,
             rejections: [None, None, None],
-            pairing: Pairing::default(),
+            lockstep: Lockstep::default(),
             counters: Counters::default(),
             last_report: None,
             last_state: None,
@@ -243,6 +224,11 @@ impl Control {
 
     fn steady(&self) -> f64 {
         self.epoch.elapsed().as_secs_f64()
+    }
+
+    /// The steady clock, ns since `epoch` (the timer schedule's clock).
+    fn steady_ns(&self) -> u64 {
+        u64::try_from(self.epoch.elapsed().as_nanos()).unwrap_or(u64::MAX)
     }
 
     /// Runs until [`Event::Shutdown`] or until every sender is gone.
@@ -257,14 +243,15 @@ impl Control {
 
     fn run_lockstep(&mut self, events: &Receiver<Event>) {
         loop {
-            let event = if self.pairing.waiting_for_goal.is_some() {
-                // A pair waits for the first goal at most `input_timeout`; then it is decided
-                // without one (a stop), so that the step still gets its command.
+            let event = if self.lockstep.is_waiting() {
+                // A pair waits for the first goal until no message came for `input_timeout`;
+                // then it is decided without one (a stop), so that the step still gets its
+                // command.
                 let wait = Duration::from_secs_f64(self.config.nav.input_timeout);
                 match events.recv_timeout(wait) {
                     Ok(event) => event,
                     Err(RecvTimeoutError::Timeout) => {
-                        if let Some(stamp_ns) = self.pairing.waiting_for_goal.take() {
+                        if let Some(stamp_ns) = self.lockstep.release() {
                             self.tick_pair(stamp_ns);
                         }
                         continue;
@@ -284,24 +271,23 @@ impl Control {
     }
 
     fn run_timer(&mut self, events: &Receiver<Event>) {
-        let period = Duration::from_secs_f64(self.config.nav.control_period);
-        let mut deadline = Instant::now() + period;
+        let period = self.config.nav.control_period;
+        let start = self.steady_ns();
+        let mut timer = TimerSchedule::new(period, start);
+        timer.advance(start);
         loop {
-            let now = Instant::now();
-            if now >= deadline {
+            let now = self.steady_ns();
+            if now >= timer.next_ns() {
                 // NOTE: ticks first, so that a flood of events cannot starve the timer.
                 let ros_now = self.clock.now().as_secs_f64();
                 self.tick(NavTime {
                     stamp: ros_now,
                     steady: self.steady(),
                 });
-                deadline += period;
-                if deadline <= Instant::now() {
-                    deadline = Instant::now() + period;
-                }
+                timer.advance(self.steady_ns());
                 continue;
             }
-            match events.recv_timeout(deadline - now) {
+            match events.recv_timeout(Duration::from_nanos(timer.next_ns() - now)) {
                 Ok(event) => {
                     if !self.handle(event) {
                         return;
@@ -326,8 +312,7 @@ impl Control {
                 if let Err(e) = self.nav.set_odom(input, received) {
                     self.count_invalid("invalid_odom", &e.to_string());
                 }
-                self.pairing.odom = Some(stamp_ns);
-                self.after_pair_input();
+                self.after_pair_input(PairInput::Odom, stamp_ns);
             }
             Event::Humans {
                 input,
@@ -341,8 +326,7 @@ impl Control {
                 if let Err(e) = self.nav.set_humans(input, received) {
                     self.count_invalid("invalid_humans", &e.to_string());
                 }
-                self.pairing.humans = Some(stamp_ns);
-                self.after_pair_input();
+                self.after_pair_input(PairInput::Humans, stamp_ns);
             }
             Event::Goal { input, received } => {
                 self.rejections[slot(InputKind::Goal)] = None;
@@ -350,7 +334,7 @@ impl Control {
                 if let Err(e) = self.nav.set_goal(input, received) {
                     self.count_invalid("invalid_goal", &e.to_string());
                 }
-                if let Some(stamp_ns) = self.pairing.waiting_for_goal.take() {
+                if let Some(stamp_ns) = self.lockstep.release() {
                     self.tick_pair(stamp_ns);
                 }
             }
@@ -409,11 +393,10 @@ impl Control {
         self.rejections[slot(input)] = Some(reason);
         if let Some(stamp_ns) = stamp_ns {
             match input {
-                InputKind::Odom => self.pairing.odom = Some(stamp_ns),
-                InputKind::Humans => self.pairing.humans = Some(stamp_ns),
-                InputKind::Goal => return,
+                InputKind::Odom => self.after_pair_input(PairInput::Odom, stamp_ns),
+                InputKind::Humans => self.after_pair_input(PairInput::Humans, stamp_ns),
+                InputKind::Goal => {}
             }
-            self.after_pair_input();
         }
     }
 
@@ -427,28 +410,25 @@ impl Control {
         }
     }
 
-    fn after_pair_input(&mut self) {
+    fn after_pair_input(&mut self, input: PairInput, stamp_ns: i64) {
         if !self.config.tick_on_input {
             return;
         }
-        if let Some(stamp_ns) = self.pairing.complete() {
-            self.pairing.decided = Some(stamp_ns);
-            let now = NavTime {
-                stamp: stamp_ns as f64 * 1e-9,
-                steady: self.steady(),
-            };
-            // The first pair may beat the first goal (different topics): wait for it.
-            if self.nav.input_ages(now).goal.is_none() && self.rejections[2].is_none() {
-                self.pairing.waiting_for_goal = Some(stamp_ns);
-            } else {
-                self.tick_pair(stamp_ns);
-            }
+        let now = NavTime {
+            stamp: pair_time(stamp_ns),
+            steady: self.steady(),
+        };
+        // The first pair may beat the first goal (different topics): it waits for it.
+        let no_goal_yet = self.nav.input_ages(now).goal.is_none()
+            && self.rejections[slot(InputKind::Goal)].is_none();
+        if let Some(stamp_ns) = self.lockstep.on_pair_input(input, stamp_ns, no_goal_yet) {
+            self.tick_pair(stamp_ns);
         }
     }
 
     fn tick_pair(&mut self, stamp_ns: i64) {
         self.tick(NavTime {
-            stamp: stamp_ns as f64 * 1e-9,
+            stamp: pair_time(stamp_ns),
             steady: self.steady(),
         });
     }
@@ -601,28 +581,6 @@ impl Control {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn pairs_complete_once_per_equal_stamp() {
-        let mut p = Pairing {
-            odom: Some(5),
-            ..Pairing::default()
-        };
-        assert_eq!(p.complete(), None);
-        p.humans = Some(4);
-        assert_eq!(p.complete(), None);
-        p.humans = Some(5);
-        assert_eq!(p.complete(), Some(5));
-        p.decided = Some(5);
-        assert_eq!(p.complete(), None, "a repeated stamp is not a new step");
-        p.odom = Some(0);
-        p.humans = Some(0);
-        assert_eq!(
-            p.complete(),
-            Some(0),
-            "a reset to an earlier stamp is a new step"
-        );
-    }
 
     #[test]
     fn the_throttle_lets_one_message_per_period_through_and_counts_the_rest() {

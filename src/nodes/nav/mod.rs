@@ -13,8 +13,12 @@
 //! 2. [`build_policy`] makes the robot policy (a model file through
 //!    [`crate::policy::load_policy`], or ORCA);
 //! 3. [`NavNode::start`] subscribes, converts every message (`inputs.rs`) and hands it to the
-//!    control thread (`control.rs`), which ticks the navigator on its schedule and publishes
-//!    what `outputs.rs` builds.
+//!    control thread (`control.rs`), which ticks the navigator when the schedule says
+//!    ([`TimerSchedule`] or [`Lockstep`], `schedule.rs`) and publishes what `outputs.rs`
+//!    builds.
+//!
+//! A replay ([`replay`]) reads a node's parameters the same way ([`ReplayConfig::for_node`])
+//! and ticks the same [`crate::nav::Navigator`] on the same schedule, on the bag's log time.
 
 mod control;
 mod inputs;
@@ -22,6 +26,7 @@ mod node;
 mod outputs;
 mod params;
 mod replay;
+mod schedule;
 
 pub use inputs::{
     check_frame, goal_input, humans_input, odom_input, people_input, person_id, ConvertError,

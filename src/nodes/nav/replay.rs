@@ -1,33 +1,63 @@
 //! [`replay`]: a bag played offline through the same [`Navigator`] the `camrl_nav` node
-//! runs — how a user tests a policy or a model on recorded data, deterministically and
-//! faster than real time.
+//! runs, on the same tick schedule (`schedule.rs`) and, through [`ReplayConfig::for_node`],
+//! the same parameters — how a user tests a policy or a model on recorded data,
+//! deterministically and faster than real time.
 //!
 //! How a replay works:
 //! 1. the input topics (humans — `TrackedHumanArray` or `People` —, `odom`, `goal_pose`) are
 //!    required, `cmd_vel` (`Twist` or `TwistStamped`) and `/clock` optional; every message
 //!    is decoded first, so a corrupt bag fails before anything is replayed;
-//! 2. ticks are scheduled on the bag's log time, every `control_period` from the first input
-//!    message, until the last message; the log time is the steady clock (the receive time
-//!    of each message and `NavTime::steady`);
-//! 3. the ROS clock (`NavTime::stamp`, against which stamps age) is the latest `/clock`
-//!    message when the bag has one ([`ReplayClock::Auto`]), else the log time — as the node
-//!    with and without `use_sim_time`; ticks before the first `/clock` are skipped, as the
-//!    node waits for a valid sim clock;
-//! 4. before each tick every input logged at or before it is handed to the navigator in
-//!    log-time order; then [`Navigator::tick`] runs;
-//! 5. the recorded `cmd_vel` of a tick is the first one logged in `[tick, tick + period)`:
-//!    a simulated bag logs it with the tick's inputs, a live bag a few ms later. Commands
-//!    are compared by `|Δ| = √(Δvx² + Δvy² + Δwz²)`.
+//! 2. the bag's log time is the steady clock (the receive time of each message and
+//!    `NavTime::steady`); every input is handed to the navigator in log-time order;
+//! 3. timer mode (default): ticks every `control_period` ([`TimerSchedule`]) from the first
+//!    input message until the last message. The ROS clock (`NavTime::stamp`, against which
+//!    stamps age) is the latest `/clock` message when the bag has one ([`ReplayClock::Auto`]),
+//!    else the log time — as the node with and without `use_sim_time`; ticks before the
+//!    first `/clock` are skipped, as the node waits for a valid sim clock. Before each tick
+//!    every input logged at or before it is handed over;
+//! 4. lockstep ([`ReplayConfig::lockstep`], the node's `tick_on_input`): one tick per new
+//!    odometry + humans pair with equal header stamps, at that stamp ([`Lockstep`]); the
+//!    first pair waits for the first goal until no message was logged for `input_timeout`;
+//! 5. the recorded `cmd_vel` of a tick is the first one logged from the tick until the next
+//!    one (timer: `[tick, tick + period)`: a simulated bag logs it with the tick's inputs, a
+//!    live bag a few ms later). Commands are compared by `|Δ| = √(Δvx² + Δvy² + Δwz²)`.
+//!
+//! ```
+//! use camrl::bag::BagReader;
+//! use camrl::nav::{NavConfig, Navigator};
+//! use camrl::nodes::crowd_sim::{record_episode, RecordConfig};
+//! use camrl::nodes::nav::{replay, ReplayConfig};
+//! use camrl::sim::{scenario, OrcaRobot, ScenarioKind, SimConfig};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let dir = std::env::temp_dir().join(format!("camrl_doc_record_{}", std::process::id()));
+//! # let _ = std::fs::remove_dir_all(&dir);
+//! let cfg = SimConfig::default();
+//! let mut world = scenario::generate(ScenarioKind::Circle, &cfg, 2, 1000);
+//! let mut orca = OrcaRobot::new(cfg.orca);
+//! let rec = record_episode(&dir, &mut world, &cfg, &mut orca, 0, 1000, &RecordConfig::default())?;
+//! let bag = BagReader::open(&dir)?;
+//! let nav_cfg = NavConfig { max_accel: 100.0, ..NavConfig::default() };
+//! let mut nav = Navigator::new(nav_cfg, Box::new(OrcaRobot::new(cfg.orca)))?;
+//! let summary = replay(&bag, &mut nav, &ReplayConfig::default())?;
+//! assert_eq!(summary.compared, rec.episode.steps);
+//! assert!(summary.max_delta.unwrap() < 1e-6);
+//! # std::fs::remove_dir_all(&dir)?;
+//! # Ok(()) }
+//! ```
 
 use std::collections::BTreeMap;
 use std::fmt;
 use std::path::PathBuf;
 
 use super::inputs::{goal_input, humans_input, odom_input, people_input};
+use super::node::NavNodeSetup;
 use super::outputs::command_from_twist;
+use super::schedule::{pair_time, Lockstep, PairInput, TimerSchedule};
 use crate::bag::{BagError, BagMessage, BagReader, MessageView};
-use crate::nav::{Command, GoalInput, HumansInput, NavTime, Navigator, OdomInput, TickAction};
-use crate::ros::secs_from_time;
+use crate::nav::{
+    Command, GoalInput, HumansInput, NavTime, Navigator, OdomInput, TickAction, TickOutput,
+};
+use crate::ros::{secs_from_time, ParamSource, USE_SIM_TIME};
 
 /// Topics a replay reads (fully qualified names).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -68,15 +98,50 @@ pub enum ReplayClock {
     ClockTopic,
 }
 
-/// How a bag is replayed. The control period and limits are the navigator's own config.
+/// How a bag is replayed. The control period, timeouts and limits are the navigator's own
+/// config.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct ReplayConfig {
     /// Topic names.
     pub topics: ReplayTopics,
-    /// The ROS clock (default: [`ReplayClock::Auto`]).
+    /// The ROS clock (default: [`ReplayClock::Auto`]); unused in lockstep, which decides at
+    /// each pair's stamp.
     pub clock: ReplayClock,
+    /// Lockstep instead of the timer (the node's `tick_on_input`; default: `false`).
+    pub lockstep: bool,
     /// Keep every tick in [`ReplaySummary::tick_log`] (default: `false`).
     pub keep_ticks: bool,
+}
+
+impl ReplayConfig {
+    /// The replay of what the node of `setup` would see: its resolved topics, its schedule
+    /// (`tick_on_input`), and its ROS clock when its parameters set `use_sim_time` (`true`:
+    /// `/clock`; `false`: the log time, the recording machine's clock); without that setting
+    /// [`ReplayClock::Auto`].
+    pub fn for_node(setup: &NavNodeSetup) -> Self {
+        let t = &setup.topics;
+        let use_sim_time_set = !matches!(
+            setup.params.source(USE_SIM_TIME.name),
+            None | Some(ParamSource::Default)
+        );
+        let clock = match (use_sim_time_set, setup.config.use_sim_time) {
+            (false, _) => ReplayClock::Auto,
+            (true, true) => ReplayClock::ClockTopic,
+            (true, false) => ReplayClock::LogTime,
+        };
+        ReplayConfig {
+            topics: ReplayTopics {
+                humans: t.humans.as_str().to_string(),
+                odom: t.odom.as_str().to_string(),
+                goal: t.goal_pose.as_str().to_string(),
+                cmd_vel: t.cmd_vel.as_str().to_string(),
+                clock: t.clock.as_str().to_string(),
+            },
+            clock,
+            lockstep: setup.config.tick_on_input,
+            keep_ticks: false,
+        }
+    }
 }
 
 /// One tick of a replay.
@@ -147,10 +212,11 @@ pub struct ReplaySummary {
     pub tick_log: Vec<ReplayTick>,
 }
 
-/// One decoded message of the replayed topics.
+/// One decoded message of the replayed topics (with the header stamp of a lockstep pair's
+/// half, ns).
 enum Event {
-    Humans(HumansInput),
-    Odom(OdomInput),
+    Humans(HumansInput, i64),
+    Odom(OdomInput, i64),
     Goal(GoalInput),
     Clock(f64),
     Cmd(Command),
@@ -171,13 +237,15 @@ fn event(m: &MessageView<'_>, topics: &ReplayTopics) -> Result<Event, BagError> 
     let t = m.log_time_secs();
     Ok(if topic == topics.humans {
         match msg? {
-            BagMessage::TrackedHumans(h) => Event::Humans(humans_input(&h)),
-            BagMessage::People(p) => Event::Humans(people_input(&p)),
+            BagMessage::TrackedHumans(h) => {
+                Event::Humans(humans_input(&h), h.header.stamp.to_nanos())
+            }
+            BagMessage::People(p) => Event::Humans(people_input(&p), p.header.stamp.to_nanos()),
             _ => return Err(wrong_type(m, "camrl_msgs/msg/TrackedHumanArray")),
         }
     } else if topic == topics.odom {
         match msg? {
-            BagMessage::Odometry(o) => Event::Odom(odom_input(&o)),
+            BagMessage::Odometry(o) => Event::Odom(odom_input(&o), o.header.stamp.to_nanos()),
             _ => return Err(wrong_type(m, "nav_msgs/msg/Odometry")),
         }
     } else if topic == topics.goal {
@@ -206,6 +274,17 @@ fn delta(a: &Command, b: &Command) -> f64 {
     ((a.vx - b.vx).powi(2) + (a.vy - b.vy).powi(2) + (a.wz - b.wz).powi(2)).sqrt()
 }
 
+/// A decoded input with its log time (ns) and topic.
+type Input<'a> = (u64, &'a str, Event);
+
+/// One tick as scheduled: its log time, the end of the window its recorded command may fall
+/// in (ns), and what the navigator did (`None`: skipped before the first `/clock`).
+struct Slot {
+    time_ns: u64,
+    window_end_ns: u64,
+    tick: Option<(f64, TickOutput)>,
+}
+
 /// Replays `bag` through `navigator` (see the module docs) and summarises what it did.
 pub fn replay(
     bag: &BagReader,
@@ -214,11 +293,12 @@ pub fn replay(
 ) -> Result<ReplaySummary, BagError> {
     let topics = &config.topics;
     let has = |t: &str| bag.topic(t).is_some();
-    let sim_clock = match config.clock {
-        ReplayClock::Auto => has(&topics.clock),
-        ReplayClock::LogTime => false,
-        ReplayClock::ClockTopic => true,
-    };
+    let sim_clock = !config.lockstep
+        && match config.clock {
+            ReplayClock::Auto => has(&topics.clock),
+            ReplayClock::LogTime => false,
+            ReplayClock::ClockTopic => true,
+        };
     let mut names = vec![topics.humans.as_str(), &topics.odom, &topics.goal];
     if has(&topics.cmd_vel) {
         names.push(&topics.cmd_vel);
@@ -235,7 +315,6 @@ pub fn replay(
         }
     }
     let period = navigator.config().control_period;
-    let period_ns = ((period * 1e9).round() as u64).max(1);
     let mut s = ReplaySummary {
         bag: bag.path().to_path_buf(),
         policy: navigator.policy_name(),
@@ -252,60 +331,173 @@ pub fn replay(
         s.recorded_only = recorded.len();
         return Ok(s);
     };
-    let end = inputs
-        .iter()
-        .map(|(t, _, _)| *t)
-        .chain(recorded.iter().map(|(t, _)| *t))
-        .max()
-        .unwrap_or(start);
-    let (mut next_input, mut next_cmd) = (0, 0);
+    let slots = if config.lockstep {
+        lockstep_slots(&inputs, navigator, &mut s)
+    } else {
+        let end = inputs
+            .iter()
+            .map(|(t, _, _)| *t)
+            .chain(recorded.iter().map(|(t, _)| *t))
+            .max()
+            .unwrap_or(start);
+        timer_slots(&inputs, navigator, &mut s, sim_clock, start, end)
+    };
+    tally(&mut s, &slots, &recorded, start, config.keep_ticks);
+    Ok(s)
+}
+
+/// Hands one input to the navigator at log time `t_ns` (counting it and its rejection).
+fn feed(navigator: &mut Navigator, s: &mut ReplaySummary, t_ns: u64, topic: &str, e: &Event) {
+    let received = t_ns as f64 * 1e-9;
+    let fed = match e {
+        Event::Humans(h, _) => navigator.set_humans(h.clone(), received),
+        Event::Odom(o, _) => navigator.set_odom(*o, received),
+        Event::Goal(g) => navigator.set_goal(*g, received),
+        Event::Clock(_) | Event::Cmd(_) => return,
+    };
+    *s.inputs.entry(topic.to_string()).or_default() += 1;
+    if let Err(e) = fed {
+        *s.rejected.entry(e.label().to_string()).or_default() += 1;
+    }
+}
+
+/// Stage 3 of the module docs: the timer's ticks from `start` to `end` (log time, ns).
+fn timer_slots(
+    inputs: &[Input<'_>],
+    navigator: &mut Navigator,
+    s: &mut ReplaySummary,
+    sim_clock: bool,
+    start: u64,
+    end: u64,
+) -> Vec<Slot> {
+    let mut timer = TimerSchedule::new(navigator.config().control_period, start);
+    let period_ns = timer.period_ns();
+    let mut next_input = 0;
     let mut clock: Option<f64> = None;
-    let (mut delta_sum, mut planning_sum) = (0.0, 0.0);
-    let mut tick_ns = start;
-    while tick_ns <= end {
+    let mut slots = Vec::new();
+    while timer.next_ns() <= end {
+        let tick_ns = timer.next_ns();
         let time = tick_ns as f64 * 1e-9;
-        // Stage 4: every input logged at or before the tick.
         while let Some((t, topic, e)) = inputs.get(next_input).filter(|(t, _, _)| *t <= tick_ns) {
             next_input += 1;
-            let received = *t as f64 * 1e-9;
-            let fed = match e {
-                Event::Humans(h) => navigator.set_humans(h.clone(), received),
-                Event::Odom(o) => navigator.set_odom(*o, received),
-                Event::Goal(g) => navigator.set_goal(*g, received),
-                Event::Clock(c) => {
-                    clock = Some(*c);
-                    continue;
-                }
-                Event::Cmd(_) => continue,
-            };
-            *s.inputs.entry(topic.to_string()).or_default() += 1;
-            if let Err(e) = fed {
-                *s.rejected.entry(e.label().to_string()).or_default() += 1;
+            match e {
+                Event::Clock(c) => clock = Some(*c),
+                e => feed(navigator, s, *t, topic, e),
             }
         }
-        // Stage 5: the recorded command of this tick; earlier ones had no tick.
-        while recorded.get(next_cmd).is_some_and(|(t, _)| *t < tick_ns) {
+        let stamp = if sim_clock { clock } else { Some(time) };
+        let tick = stamp.map(|stamp| {
+            let now = NavTime {
+                stamp,
+                steady: time,
+            };
+            (stamp, navigator.tick(now))
+        });
+        slots.push(Slot {
+            time_ns: tick_ns,
+            window_end_ns: tick_ns.saturating_add(period_ns),
+            tick,
+        });
+        // Virtual time is never late: the next deadline is one period on.
+        timer.advance(tick_ns);
+    }
+    slots
+}
+
+/// Stage 4 of the module docs: one tick per new odometry + humans pair.
+fn lockstep_slots(
+    inputs: &[Input<'_>],
+    navigator: &mut Navigator,
+    s: &mut ReplaySummary,
+) -> Vec<Slot> {
+    let timeout_ns = (navigator.config().input_timeout * 1e9).round() as u64;
+    let mut lockstep = Lockstep::default();
+    let mut slots: Vec<Slot> = Vec::new();
+    let mut tick = |navigator: &mut Navigator, stamp_ns: i64, t_ns: u64| {
+        let stamp = pair_time(stamp_ns);
+        let now = NavTime {
+            stamp,
+            steady: t_ns as f64 * 1e-9,
+        };
+        if let Some(last) = slots.last_mut() {
+            last.window_end_ns = t_ns;
+        }
+        slots.push(Slot {
+            time_ns: t_ns,
+            window_end_ns: u64::MAX,
+            tick: Some((stamp, navigator.tick(now))),
+        });
+    };
+    let mut last_ns: Option<u64> = None;
+    for (t, topic, e) in inputs {
+        // The node's receive timeout: no message for `input_timeout` releases a waiting pair.
+        if let Some(last) = last_ns.filter(|l| t.saturating_sub(*l) > timeout_ns) {
+            if let Some(stamp_ns) = lockstep.release() {
+                tick(navigator, stamp_ns, last.saturating_add(timeout_ns));
+            }
+        }
+        last_ns = Some(*t);
+        feed(navigator, s, *t, topic, e);
+        let pair = match e {
+            Event::Odom(_, stamp_ns) => Some((PairInput::Odom, *stamp_ns)),
+            Event::Humans(_, stamp_ns) => Some((PairInput::Humans, *stamp_ns)),
+            Event::Goal(_) => {
+                if let Some(stamp_ns) = lockstep.release() {
+                    tick(navigator, stamp_ns, *t);
+                }
+                None
+            }
+            Event::Clock(_) | Event::Cmd(_) => None,
+        };
+        if let Some((input, stamp_ns)) = pair {
+            let now = NavTime {
+                stamp: pair_time(stamp_ns),
+                steady: *t as f64 * 1e-9,
+            };
+            let no_goal_yet = navigator.input_ages(now).goal.is_none();
+            if let Some(stamp_ns) = lockstep.on_pair_input(input, stamp_ns, no_goal_yet) {
+                tick(navigator, stamp_ns, *t);
+            }
+        }
+    }
+    if let (Some(last), Some(stamp_ns)) = (last_ns, lockstep.release()) {
+        tick(navigator, stamp_ns, last.saturating_add(timeout_ns));
+    }
+    slots
+}
+
+/// Stage 5 of the module docs: matches the recorded commands to the slots and sums up.
+fn tally(
+    s: &mut ReplaySummary,
+    slots: &[Slot],
+    recorded: &[(u64, Command)],
+    start: u64,
+    keep_ticks: bool,
+) {
+    let mut next_cmd = 0;
+    let (mut delta_sum, mut planning_sum) = (0.0, 0.0);
+    for slot in slots {
+        let time = slot.time_ns as f64 * 1e-9;
+        // Earlier recorded commands had no tick.
+        while recorded
+            .get(next_cmd)
+            .is_some_and(|(t, _)| *t < slot.time_ns)
+        {
             next_cmd += 1;
             s.recorded_only += 1;
         }
         let rec = recorded
             .get(next_cmd)
-            .filter(|(t, _)| *t < tick_ns + period_ns)
+            .filter(|(t, _)| *t < slot.window_end_ns)
             .map(|(_, c)| *c);
         if rec.is_some() {
             next_cmd += 1;
         }
-        let stamp = if sim_clock { clock } else { Some(time) };
-        let Some(stamp) = stamp else {
+        let Some((stamp, out)) = &slot.tick else {
             s.ticks_without_clock += 1;
             s.recorded_only += usize::from(rec.is_some());
-            tick_ns += period_ns;
             continue;
         };
-        let out = navigator.tick(NavTime {
-            stamp,
-            steady: time,
-        });
         s.ticks += 1;
         s.duration = time - start as f64 * 1e-9;
         planning_sum += out.planning_ms;
@@ -339,24 +531,22 @@ pub fn replay(
                 s.max_delta_time = Some(time);
             }
         }
-        if config.keep_ticks {
+        if keep_ticks {
             s.tick_log.push(ReplayTick {
                 time,
-                stamp,
+                stamp: *stamp,
                 action: out.action,
                 reason,
                 recorded: rec,
                 delta: d,
             });
         }
-        tick_ns += period_ns;
     }
     s.recorded_only += recorded.len() - next_cmd.min(recorded.len());
     s.mean_delta = (s.compared > 0).then(|| delta_sum / s.compared as f64);
     if s.ticks > 0 {
         s.planning_ms_mean = planning_sum / s.ticks as f64;
     }
-    Ok(s)
 }
 
 impl fmt::Display for ReplaySummary {
