@@ -228,13 +228,22 @@ fn replaying_the_orca_episode_in_lockstep_reproduces_its_commands() {
     assert!(!s.sim_clock, "lockstep decides at the pair's stamp");
     let steps = rec.episode.steps;
     assert_eq!(s.ticks, steps + 1);
-    assert_eq!((s.compared, s.recorded_only, s.replayed_only), (steps, 0, 1));
+    assert_eq!(
+        (s.compared, s.recorded_only, s.replayed_only),
+        (steps, 0, 1)
+    );
     assert!(s.rejected.is_empty());
     let max = s.max_delta.unwrap();
     assert!(max < 1e-6, "max |Δcmd| {max}\n{s}");
     for (k, t) in s.tick_log.iter().enumerate() {
-        assert!((t.stamp - k as f64 * cfg.time_step).abs() < 1e-9, "{k}: {t:?}");
-        assert_eq!(t.stamp, t.time, "a recorded episode logs each state at its stamp");
+        assert!(
+            (t.stamp - k as f64 * cfg.time_step).abs() < 1e-9,
+            "{k}: {t:?}"
+        );
+        assert_eq!(
+            t.stamp, t.time,
+            "a recorded episode logs each state at its stamp"
+        );
     }
 }
 

@@ -1,9 +1,21 @@
-//! One way from a model file to a policy, for every entry point (CLI, node, replay, eval): the
-//! network rebuilt from the file, wrapped in the lookahead it was trained with.
+//! One way from a model file to a policy, for every entry point (the `camrl` CLI, the
+//! `camrl_nav` node, `camrl replay`, `camrl eval`): the network rebuilt from the file, wrapped
+//! in the lookahead it was trained with.
+//!
+//! 1. [`PolicyModel::load`] reads the file once (weights and metadata) and checks the
+//!    lookahead it records;
+//! 2. [`PolicyModel::policy`] makes a greedy [`LookaheadPolicy`] with its own copy of the
+//!    weights, as often as needed (one per evaluation worker: networks are not shared between
+//!    threads, so the hot path takes no lock), without reading the file again;
+//! 3. [`load_policy`] is 1 + 2 for a single policy (the last one takes the weights, no copy).
 
-use super::lookahead::{HumanPrediction, LookaheadConfig, LookaheadConfigError, LookaheadPolicy};
+use super::lookahead::{
+    HumanPrediction, Lookahead, LookaheadConfig, LookaheadConfigError, LookaheadPolicy,
+};
 use super::model::{ModelError, ModelMetadata, ValueModel};
-use std::path::Path;
+use super::nets::NetKind;
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, PoisonError};
 
 /// Why a model file could not become a policy.
 #[derive(Debug, thiserror::Error)]
@@ -22,24 +34,96 @@ pub enum LoadPolicyError {
     },
 }
 
-/// Loads `path` into a greedy [`LookaheadPolicy`] with the file's own lookahead
-/// ([`ModelMetadata::lookahead_config`]: γ and the reward reading it was trained with), the
-/// humans predicted at constant velocity whatever the training used (what a robot can do;
-/// [`LookaheadPolicy::set_human_prediction`] asks for the simulator's forecast); returns the
-/// metadata too.
-pub fn load_policy(path: &Path) -> Result<(LookaheadPolicy, ModelMetadata), LoadPolicyError> {
-    let (model, meta) = ValueModel::load(path)?;
-    let look = LookaheadConfig {
-        humans: HumanPrediction::ConstantVelocity,
-        ..meta.lookahead_config()
-    };
-    let policy = LookaheadPolicy::new(Box::new(model), &look).map_err(|source| {
-        LoadPolicyError::Lookahead {
+/// A model file read once, from which identical policies are made (see the module docs).
+#[derive(Debug)]
+pub struct PolicyModel {
+    // A lock only so that threads may share the template; each policy owns a copy.
+    model: Mutex<ValueModel>,
+    meta: ModelMetadata,
+    lookahead: LookaheadConfig,
+    path: PathBuf,
+}
+
+impl PolicyModel {
+    /// Reads `path`: the network and the file's own lookahead
+    /// ([`ModelMetadata::lookahead_config`]: γ and the reward reading it was trained with),
+    /// the humans predicted at constant velocity whatever the training used (what a robot can
+    /// do; [`LookaheadPolicy::set_human_prediction`] asks for the simulator's forecast).
+    pub fn load(path: &Path) -> Result<Self, LoadPolicyError> {
+        let (model, meta) = ValueModel::load(path)?;
+        let lookahead = LookaheadConfig {
+            humans: HumanPrediction::ConstantVelocity,
+            ..meta.lookahead_config()
+        };
+        // Checked here, so that making a policy later cannot fail on the file's content.
+        Lookahead::new(&lookahead).map_err(|source| LoadPolicyError::Lookahead {
             path: path.to_path_buf(),
             source,
+        })?;
+        Ok(PolicyModel {
+            model: Mutex::new(model),
+            meta,
+            lookahead,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// The file's metadata.
+    pub fn metadata(&self) -> &ModelMetadata {
+        &self.meta
+    }
+
+    /// The network's architecture.
+    pub fn architecture(&self) -> NetKind {
+        self.meta.architecture
+    }
+
+    /// The file read.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// A new greedy policy with its own copy of the weights.
+    pub fn policy(&self) -> Result<LookaheadPolicy, LoadPolicyError> {
+        let copy = self
+            .model
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .try_clone()?;
+        self.wrap(copy)
+    }
+
+    /// The policy of the loaded weights themselves (no copy) and the metadata.
+    pub fn into_policy(self) -> Result<(LookaheadPolicy, ModelMetadata), LoadPolicyError> {
+        let PolicyModel {
+            model,
+            meta,
+            lookahead,
+            path,
+        } = self;
+        let model = model.into_inner().unwrap_or_else(PoisonError::into_inner);
+        let policy = LookaheadPolicy::new(Box::new(model), &lookahead)
+            .map_err(|source| LoadPolicyError::Lookahead { path, source })?;
+        Ok((policy, meta))
+    }
+
+    fn wrap(&self, model: ValueModel) -> Result<LookaheadPolicy, LoadPolicyError> {
+        LookaheadPolicy::new(Box::new(model), &self.lookahead)
+            .map_err(|source| self.lookahead_error(source))
+    }
+
+    fn lookahead_error(&self, source: LookaheadConfigError) -> LoadPolicyError {
+        LoadPolicyError::Lookahead {
+            path: self.path.clone(),
+            source,
         }
-    })?;
-    Ok((policy, meta))
+    }
+}
+
+/// Loads `path` into a greedy [`LookaheadPolicy`] ([`PolicyModel::load`] then
+/// [`PolicyModel::into_policy`]); returns the metadata too.
+pub fn load_policy(path: &Path) -> Result<(LookaheadPolicy, ModelMetadata), LoadPolicyError> {
+    PolicyModel::load(path)?.into_policy()
 }
 
 #[cfg(test)]
@@ -91,5 +175,53 @@ mod tests {
             load_policy(&dir.path().join("missing.safetensors")),
             Err(LoadPolicyError::Model(ModelError::NotFound { .. }))
         ));
+    }
+
+    #[test]
+    fn policies_of_one_loaded_file_are_copies_that_decide_alike() {
+        use crate::geometry::vec2;
+        use crate::sim::{AgentState, ObservableState, Observation, RobotPolicy};
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = NetConfig::default();
+        let model = ValueModel::new(&cfg, 7).unwrap();
+        let meta = ModelMetadata::new(&cfg, Preset::Paper, ScenarioKind::Circle, 5);
+        let path = dir.path().join("m.safetensors");
+        model.save(&path, &meta).unwrap();
+        let loaded = PolicyModel::load(&path).unwrap();
+        assert_eq!(loaded.architecture(), meta.architecture);
+        assert_eq!(loaded.path(), path);
+        let robot = AgentState {
+            position: vec2(0.0, -4.0),
+            velocity: vec2(0.0, 0.5),
+            radius: 0.3,
+            goal: vec2(0.0, 4.0),
+            v_pref: 1.0,
+            heading: 0.0,
+        };
+        let humans = [ObservableState {
+            position: vec2(0.5, -1.0),
+            velocity: vec2(0.0, -0.5),
+            radius: 0.3,
+        }];
+        let obs = Observation {
+            robot: &robot,
+            humans: &humans,
+            time: 0.0,
+            time_step: 0.25,
+            next_humans: None,
+        };
+        let decide = |mut p: LookaheadPolicy| {
+            let v = p.act(&obs).unwrap();
+            (v, p.last_values().to_vec())
+        };
+        let first = decide(loaded.policy().unwrap());
+        let second = decide(loaded.policy().unwrap());
+        let (direct, _) = load_policy(&path).unwrap();
+        let direct = decide(direct);
+        assert_eq!(first, second);
+        assert_eq!(
+            first, direct,
+            "a copy decides bit for bit as the file loaded directly"
+        );
     }
 }

@@ -17,7 +17,8 @@
 //! 5. the best action (or, with probability ε, a random one) is returned, with its next joint
 //!    state (for the replay memory) and attention per human (for markers).
 //!
-//! Model files ([`ValueModel`]) hold a network's weights with its metadata.
+//! Model files ([`ValueModel`]) hold a network's weights with its metadata; [`PolicyModel`] reads
+//! one once for every entry point and makes its policies ([`load_policy`] for just one).
 
 pub mod actions;
 pub mod limited;
@@ -30,7 +31,7 @@ pub mod state;
 
 pub use actions::{Action, ActionSpace, ActionSpaceConfig, ActionSpaceError};
 pub use limited::Limited;
-pub use load::{load_policy, LoadPolicyError};
+pub use load::{load_policy, LoadPolicyError, PolicyModel};
 pub use lookahead::{
     best_action, Decision, HumanPrediction, Lookahead, LookaheadConfig, LookaheadConfigError,
     LookaheadPolicy, SharedNet, VelocityLimits,

@@ -2,7 +2,8 @@
 
 use anyhow::{bail, Context, Result};
 use camrl::nav::NavConfig;
-use camrl::policy::{load_policy, HumanPrediction, Limited, Oracle, OracleConfig, VelocityLimits};
+use camrl::policy::nets::NetKind;
+use camrl::policy::{HumanPrediction, Limited, Oracle, OracleConfig, PolicyModel, VelocityLimits};
 use camrl::sim::{OrcaParams, OrcaRobot, Preset, RobotPolicy, ScenarioKind, SimConfig};
 use clap::Args;
 use std::path::PathBuf;
@@ -70,10 +71,20 @@ pub struct PolicyArgs {
 }
 
 impl PolicyArgs {
-    /// Builds one instance of the policy (call once per worker thread).
-    /// With `--nav-params` a learned policy's lookahead also gets the node's limits (as
-    /// `camrl_nav` builds it), and every policy's commands go through the navigator's limiter.
-    pub fn build(&self, cfg: &SimConfig) -> Result<Box<dyn RobotPolicy>> {
+    /// Reads what the policy needs from disk, once: the model file of a learned policy and
+    /// the node parameter file of `--nav-params`; [`PreparedPolicy::build`] then makes
+    /// instances (one per worker thread) without reading them again.
+    pub fn prepare(&self, cfg: &SimConfig) -> Result<PreparedPolicy> {
+        self.prepare_with(cfg, None)
+    }
+
+    /// [`PolicyArgs::prepare`] with the model file already read (`camrl replay` reads it to
+    /// learn the policy's name).
+    pub fn prepare_with(
+        &self,
+        cfg: &SimConfig,
+        loaded: Option<PolicyModel>,
+    ) -> Result<PreparedPolicy> {
         let limits = match &self.nav_params {
             None => None,
             Some(path) => {
@@ -84,50 +95,18 @@ impl PolicyArgs {
                 })
             }
         };
-        let policy = self.build_raw(cfg, limits)?;
-        match (limits, &self.nav_params) {
-            (Some(limits), Some(path)) => Ok(Box::new(
-                Limited::new(policy, limits)
-                    .with_context(|| format!("the navigator limits of {}", path.display()))?,
-            )),
-            _ => Ok(policy),
-        }
-    }
-
-    fn build_raw(
-        &self,
-        cfg: &SimConfig,
-        limits: Option<VelocityLimits>,
-    ) -> Result<Box<dyn RobotPolicy>> {
-        match self.policy.as_str() {
-            "orca" => {
-                let params = OrcaParams {
-                    safety_space: self.safety_space,
-                    ..cfg.orca
-                };
-                Ok(Box::new(OrcaRobot::new(params)))
-            }
-            "oracle" => Ok(Box::new(Oracle::new(OracleConfig::default()))),
+        let model = match self.policy.as_str() {
+            "orca" | "oracle" => None,
             p if LEARNED_POLICIES.contains(&p) => {
                 let Some(path) = &self.model else {
                     bail!("policy `{}` needs --model FILE (a trained model, e.g. models/cam_rl.safetensors)", self.policy)
                 };
-                let (mut policy, meta) =
-                    load_policy(path).with_context(|| format!("loading {}", path.display()))?;
-                if self.forecast {
-                    policy.set_human_prediction(HumanPrediction::Simulator);
-                }
-                if self.no_value_after_terminal {
-                    policy.set_value_after_terminal(false);
-                }
-                if self.goal_first {
-                    policy.set_goal_first(true);
-                }
-                policy.set_robot_limits(limits)?;
-                let kind = serde_json::to_value(meta.architecture)?
-                    .as_str()
-                    .unwrap_or_default()
-                    .to_string();
+                let model = match loaded {
+                    Some(model) => model,
+                    None => PolicyModel::load(path)
+                        .with_context(|| format!("loading {}", path.display()))?,
+                };
+                let kind = architecture_name(model.architecture())?;
                 if kind != self.policy {
                     bail!(
                         "{} holds a `{kind}` network, not `{}`",
@@ -135,12 +114,23 @@ impl PolicyArgs {
                         self.policy
                     );
                 }
-                Ok(Box::new(policy))
+                Some(model)
             }
             other => {
                 bail!("unknown policy `{other}` (expected orca, oracle, cam_rl, sarl, lstm_rl or cadrl)")
             }
-        }
+        };
+        Ok(PreparedPolicy {
+            args: self.clone(),
+            orca: cfg.orca,
+            limits,
+            model,
+        })
+    }
+
+    /// One instance of the policy, for a caller that needs just one.
+    pub fn build(&self, cfg: &SimConfig) -> Result<Box<dyn RobotPolicy>> {
+        self.prepare(cfg)?.build()
     }
 
     /// The name used in tables and file names (`_forecast` added with `--forecast`,
@@ -154,6 +144,73 @@ impl PolicyArgs {
             name.push_str("_deployed");
         }
         name
+    }
+}
+
+/// The name of an architecture as the CLI spells it (`cam_rl`, `sarl`, `lstm_rl`, `cadrl`).
+pub fn architecture_name(kind: NetKind) -> Result<String> {
+    Ok(serde_json::to_value(kind)?
+        .as_str()
+        .unwrap_or_default()
+        .to_string())
+}
+
+/// A policy whose files were read ([`PolicyArgs::prepare`]): builds identical instances.
+#[derive(Debug)]
+pub struct PreparedPolicy {
+    args: PolicyArgs,
+    orca: OrcaParams,
+    limits: Option<VelocityLimits>,
+    model: Option<PolicyModel>,
+}
+
+impl PreparedPolicy {
+    /// One instance (call once per worker thread; a learned policy gets its own copy of the
+    /// weights). With `--nav-params` a learned policy's lookahead also gets the node's limits
+    /// (as `camrl_nav` builds it), and every policy's commands go through the navigator's
+    /// limiter.
+    pub fn build(&self) -> Result<Box<dyn RobotPolicy>> {
+        let policy = self.build_raw()?;
+        match (self.limits, &self.args.nav_params) {
+            (Some(limits), Some(path)) => Ok(Box::new(
+                Limited::new(policy, limits)
+                    .with_context(|| format!("the navigator limits of {}", path.display()))?,
+            )),
+            _ => Ok(policy),
+        }
+    }
+
+    fn build_raw(&self) -> Result<Box<dyn RobotPolicy>> {
+        let a = &self.args;
+        match (a.policy.as_str(), &self.model) {
+            ("orca", _) => Ok(Box::new(OrcaRobot::new(OrcaParams {
+                safety_space: a.safety_space,
+                ..self.orca
+            }))),
+            ("oracle", _) => Ok(Box::new(Oracle::new(OracleConfig::default()))),
+            (_, Some(model)) => {
+                let mut policy = model
+                    .policy()
+                    .with_context(|| format!("loading {}", model.path().display()))?;
+                if a.forecast {
+                    policy.set_human_prediction(HumanPrediction::Simulator);
+                }
+                if a.no_value_after_terminal {
+                    policy.set_value_after_terminal(false);
+                }
+                if a.goal_first {
+                    policy.set_goal_first(true);
+                }
+                policy.set_robot_limits(self.limits)?;
+                Ok(Box::new(policy))
+            }
+            (other, None) => bail!("policy `{other}` has no model (prepare it first)"),
+        }
+    }
+
+    /// The name used in tables and file names ([`PolicyArgs::display_name`]).
+    pub fn display_name(&self) -> String {
+        self.args.display_name()
     }
 }
 

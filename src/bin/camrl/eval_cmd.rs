@@ -58,11 +58,12 @@ pub fn run(a: EvalArgs) -> Result<()> {
         cases: a.cases,
     };
     let name = a.policy.display_name();
-    // Fail early, on the main thread, with the real error.
-    a.policy.build(&sim)?;
+    // The files are read once; fail early, on the main thread, with the real error.
+    let policy = a.policy.prepare(&sim)?;
+    policy.build()?;
     let factory = || {
-        a.policy
-            .build(&sim)
+        policy
+            .build()
             .map_err(|e| EvalError::Policy(format!("{e:#}")))
     };
     let report = evaluate(&spec, &name, &factory, a.threads, !a.quiet)?;

@@ -1,16 +1,21 @@
 //! `camrl record-sim`: one simulated episode recorded as a rosbag2 (MCAP) bag, as
 //! `camrl_crowd_sim` would publish it; `camrl replay`: a bag replayed offline through the
-//! navigation core with a policy (ORCA or a trained model), summarised as a table.
+//! navigation core with a policy (ORCA or a trained model), with `camrl_nav`'s parameter
+//! files and schedule, summarised as a table.
 
-use crate::common::{PolicyArgs, WorldArgs};
+use crate::common::{architecture_name, PolicyArgs, WorldArgs};
 use crate::eval_cmd::parse_phase;
 use anyhow::{bail, Context, Result};
 use camrl::bag::{BagReader, ChunkCompression, ReadOptions, METADATA_FILE};
-use camrl::nav::{NavConfig, Navigator, TickAction};
+use camrl::nav::{Navigator, TickAction};
 use camrl::nodes::crowd_sim::{record_episode, RecordConfig};
-use camrl::nodes::nav::{replay, ReplayClock, ReplayConfig, ReplaySummary};
-use camrl::policy::ModelMetadata;
-use camrl::sim::{case_seed, scenario, Phase, Preset, SimConfig};
+use camrl::nodes::nav::{
+    build_policy, replay, NavNodeSetup, NavPolicyChoice, ReplayClock, ReplayConfig, ReplaySummary,
+    NAV_PARAMS,
+};
+use camrl::policy::PolicyModel;
+use camrl::ros::{NameResolver, NodeIdentity, ParamSet, ParamValue};
+use camrl::sim::{case_seed, scenario, Phase, Preset, RobotPolicy, SimConfig};
 use clap::Args;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -129,50 +134,62 @@ pub fn run_record(a: RecordSimArgs) -> Result<()> {
 pub struct ReplayArgs {
     /// Bag directory (with metadata.yaml) or .mcap file.
     bag: PathBuf,
+    /// `camrl_nav` parameter file(s), as the node takes them (`--params-file`, repeatable, in
+    /// order): the navigator's configuration, the schedule (`tick_on_input`), the topics
+    /// (`input_format`), the ROS clock (`use_sim_time`, when set) and — unless `--policy` or
+    /// `--model` is given — the policy (`policy`, `model_path`) as the node builds it. The
+    /// flags below override the files.
+    #[arg(long = "params-file", value_name = "FILE")]
+    params_files: Vec<PathBuf>,
+    /// The node whose sections of the parameter files apply; relative topics resolve in its
+    /// namespace.
+    #[arg(long, default_value = "/camrl_nav")]
+    node: String,
     /// Policy: `orca` or a learned one (`cam_rl`, `sarl`, `lstm_rl`, `cadrl`); default: the
-    /// architecture of `--model`, else `orca`.
+    /// architecture of `--model`, else the parameter files' policy, else `orca`.
     #[arg(long)]
     policy: Option<String>,
     /// Model file (safetensors) of a learned policy.
     #[arg(long)]
     model: Option<PathBuf>,
-    /// ORCA robot's safety space, m.
+    /// ORCA robot's safety space, m (with `--policy orca` or without parameter files).
     #[arg(long, default_value_t = 0.0)]
     safety_space: f64,
     /// Preset of the policy's reward and ORCA parameters (default: the bag's `camrl.preset`,
     /// else `paper`).
     #[arg(long)]
     preset: Option<Preset>,
-    /// ROS clock: `auto` (/clock when recorded), `log` (log time) or `clock` (/clock).
-    #[arg(long, default_value = "auto", value_parser = parse_clock)]
-    clock: ReplayClock,
-    /// Control period, s (default: the navigator's 0.25).
+    /// ROS clock: `auto` (/clock when recorded), `log` (log time) or `clock` (/clock)
+    /// (default: from `use_sim_time` when a parameter file sets it, else `auto`).
+    #[arg(long, value_parser = parse_clock)]
+    clock: Option<ReplayClock>,
+    /// Override of the node parameter `control_period`, s.
     #[arg(long)]
     control_period: Option<f64>,
-    /// Speed cap, m/s (default: the navigator's).
+    /// Override of the node parameter `max_speed`, m/s.
     #[arg(long)]
     max_speed: Option<f64>,
-    /// Acceleration limit, m/s² (default: the navigator's).
+    /// Override of the node parameter `max_accel`, m/s².
     #[arg(long)]
     max_accel: Option<f64>,
-    /// Input timeout, s (default: the navigator's).
+    /// Override of the node parameter `input_timeout`, s.
     #[arg(long)]
     input_timeout: Option<f64>,
-    /// Goal timeout, s (default: the navigator's).
+    /// Override of the node parameter `goal_timeout`, s.
     #[arg(long)]
     goal_timeout: Option<f64>,
-    /// Humans topic (TrackedHumanArray or People).
-    #[arg(long, default_value = "/humans")]
-    humans_topic: String,
-    /// Odometry topic.
-    #[arg(long, default_value = "/odom")]
-    odom_topic: String,
-    /// Goal topic.
-    #[arg(long, default_value = "/goal_pose")]
-    goal_topic: String,
-    /// Recorded command topic.
-    #[arg(long, default_value = "/cmd_vel")]
-    cmd_vel_topic: String,
+    /// Humans topic (TrackedHumanArray or People) (default: the node's, `/humans`).
+    #[arg(long)]
+    humans_topic: Option<String>,
+    /// Odometry topic (default: the node's, `/odom`).
+    #[arg(long)]
+    odom_topic: Option<String>,
+    /// Goal topic (default: the node's, `/goal_pose`).
+    #[arg(long)]
+    goal_topic: Option<String>,
+    /// Recorded command topic (default: the node's, `/cmd_vel`).
+    #[arg(long)]
+    cmd_vel_topic: Option<String>,
     /// Read what precedes the damage of a truncated bag instead of failing.
     #[arg(long)]
     allow_truncated: bool,
@@ -192,25 +209,85 @@ fn parse_clock(s: &str) -> Result<ReplayClock, String> {
     }
 }
 
-/// The architecture name of a model file.
-fn model_architecture(path: &Path) -> Result<String> {
-    let meta = ModelMetadata::read(path).with_context(|| format!("reading {}", path.display()))?;
-    Ok(serde_json::to_value(meta.architecture)?
-        .as_str()
-        .unwrap_or_default()
-        .to_string())
+/// The node's set-up as `camrl_nav` would make it from the parameter files and the override
+/// flags (defaults < files < flags; one table checks every value).
+fn node_setup(a: &ReplayArgs) -> Result<NavNodeSetup> {
+    let (namespace, name) = match a.node.rsplit_once('/') {
+        Some(("", name)) => ("/", name),
+        Some((namespace, name)) => (namespace, name),
+        None => ("/", a.node.as_str()),
+    };
+    let identity = NodeIdentity::new(namespace, name).context("--node")?;
+    let overrides: Vec<(String, ParamValue)> = [
+        ("control_period", a.control_period),
+        ("max_speed", a.max_speed),
+        ("max_accel", a.max_accel),
+        ("input_timeout", a.input_timeout),
+        ("goal_timeout", a.goal_timeout),
+    ]
+    .into_iter()
+    .filter_map(|(name, v)| v.map(|v| (name.to_string(), ParamValue::Double(v))))
+    .collect();
+    let params = ParamSet::load(
+        NAV_PARAMS,
+        &identity.fully_qualified_name(),
+        &a.params_files,
+        &overrides,
+    )?;
+    Ok(NavNodeSetup::new(
+        NameResolver::new(identity, Vec::new()),
+        params,
+    )?)
 }
 
-fn nav_config(a: &ReplayArgs) -> NavConfig {
-    let d = NavConfig::default();
-    NavConfig {
-        control_period: a.control_period.unwrap_or(d.control_period),
-        max_speed: a.max_speed.unwrap_or(d.max_speed),
-        max_accel: a.max_accel.unwrap_or(d.max_accel),
-        input_timeout: a.input_timeout.unwrap_or(d.input_timeout),
-        goal_timeout: a.goal_timeout.unwrap_or(d.goal_timeout),
-        ..d
+/// The replay's policy: the flags' (as `camrl eval` builds it, the model file read once), or
+/// without them the parameter files' (as the node builds it), or ORCA.
+fn replay_policy(
+    a: &ReplayArgs,
+    bag: &BagReader,
+    setup: &NavNodeSetup,
+) -> Result<Box<dyn RobotPolicy>> {
+    if a.policy.is_none() && a.model.is_none() && !a.params_files.is_empty() {
+        if setup.config.policy != NavPolicyChoice::Orca {
+            tch::set_num_threads(1);
+        }
+        return Ok(build_policy(&setup.config.policy, &setup.config.nav)?);
     }
+    let preset = match a.preset {
+        Some(p) => p,
+        None => match bag.metadata().and_then(|m| m.custom("camrl.preset")) {
+            Some(p) => p
+                .parse()
+                .map_err(|e| anyhow::anyhow!("bag's camrl.preset `{p}`: {e}"))?,
+            None => Preset::Paper,
+        },
+    };
+    let model = match &a.model {
+        Some(path) => {
+            Some(PolicyModel::load(path).with_context(|| format!("loading {}", path.display()))?)
+        }
+        None => None,
+    };
+    let policy_name = match (&a.policy, &model) {
+        (Some(p), _) => p.clone(),
+        (None, Some(model)) => architecture_name(model.architecture())?,
+        (None, None) => "orca".to_string(),
+    };
+    if policy_name != "orca" {
+        tch::set_num_threads(1);
+    }
+    let policy_args = PolicyArgs {
+        policy: policy_name,
+        model: a.model.clone(),
+        safety_space: a.safety_space,
+        nav_params: None,
+        forecast: false,
+        no_value_after_terminal: false,
+        goal_first: false,
+    };
+    policy_args
+        .prepare_with(&SimConfig::preset(preset), model)?
+        .build()
 }
 
 fn write_csv(path: &Path, s: &ReplaySummary) -> Result<()> {
@@ -254,44 +331,25 @@ pub fn run_replay(a: ReplayArgs) -> Result<()> {
     };
     let bag = BagReader::open_with(&a.bag, &options)
         .with_context(|| format!("opening {}", a.bag.display()))?;
-    let preset = match a.preset {
-        Some(p) => p,
-        None => match bag.metadata().and_then(|m| m.custom("camrl.preset")) {
-            Some(p) => p
-                .parse()
-                .map_err(|e| anyhow::anyhow!("bag's camrl.preset `{p}`: {e}"))?,
-            None => Preset::Paper,
-        },
-    };
-    let policy_name = match (&a.policy, &a.model) {
-        (Some(p), _) => p.clone(),
-        (None, Some(model)) => model_architecture(model)?,
-        (None, None) => "orca".to_string(),
-    };
-    if policy_name != "orca" {
-        tch::set_num_threads(1);
+    let setup = node_setup(&a)?;
+    let policy = replay_policy(&a, &bag, &setup)?;
+    let mut nav = Navigator::new(setup.config.nav.clone(), policy)?;
+    let mut config = ReplayConfig::for_node(&setup);
+    config.keep_ticks = a.csv.is_some();
+    if let Some(clock) = a.clock {
+        config.clock = clock;
     }
-    let policy_args = PolicyArgs {
-        policy: policy_name,
-        model: a.model.clone(),
-        safety_space: a.safety_space,
-        nav_params: None,
-        forecast: false,
-        no_value_after_terminal: false,
-        goal_first: false,
-    };
-    let sim_cfg = SimConfig::preset(preset);
-    let policy = policy_args.build(&sim_cfg)?;
-    let mut nav = Navigator::new(nav_config(&a), policy)?;
-    let mut config = ReplayConfig {
-        clock: a.clock,
-        keep_ticks: a.csv.is_some(),
-        ..ReplayConfig::default()
-    };
-    config.topics.humans = a.humans_topic.clone();
-    config.topics.odom = a.odom_topic.clone();
-    config.topics.goal = a.goal_topic.clone();
-    config.topics.cmd_vel = a.cmd_vel_topic.clone();
+    let topics = &mut config.topics;
+    for (topic, flag) in [
+        (&mut topics.humans, &a.humans_topic),
+        (&mut topics.odom, &a.odom_topic),
+        (&mut topics.goal, &a.goal_topic),
+        (&mut topics.cmd_vel, &a.cmd_vel_topic),
+    ] {
+        if let Some(name) = flag {
+            topic.clone_from(name);
+        }
+    }
     let summary = replay(&bag, &mut nav, &config)
         .with_context(|| format!("replaying {}", a.bag.display()))?;
     print!("{summary}");

@@ -15,7 +15,7 @@
 //!    (`--case`) of circle crossing with 10 humans is run by every method and drawn to
 //!    `<out>/fig5_<method>.png`.
 
-use crate::common::PolicyArgs;
+use crate::common::{PolicyArgs, PreparedPolicy};
 use crate::compare_cmd::write;
 use anyhow::{Context, Result};
 use camrl::eval::{
@@ -93,11 +93,19 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     let mut sim = SimConfig::preset(a.preset);
     sim.robot_visible = a.visible;
     let (methods, skipped) = methods(&a)?;
+    // Every model file is read once; fail early if one cannot make a policy.
+    let mut prepared = Vec::with_capacity(methods.len());
     for p in &methods {
-        p.build(&sim)
+        let policy = p
+            .prepare(&sim)
             .with_context(|| format!("building `{}`", p.policy))?;
+        policy
+            .build()
+            .with_context(|| format!("building `{}`", p.policy))?;
+        prepared.push(policy);
     }
-    let names: Vec<String> = methods.iter().map(PolicyArgs::display_name).collect();
+    let methods = prepared;
+    let names: Vec<String> = methods.iter().map(PreparedPolicy::display_name).collect();
     log::info!(
         "reproduce: methods {names:?}, {} cases per world, preset {}, output {}",
         a.cases,
@@ -234,7 +242,7 @@ fn warn_skipped(skipped: &[String], models: &Path) {
 fn report_for(
     a: &ReproduceArgs,
     spec: &EvalSpec,
-    p: &PolicyArgs,
+    p: &PreparedPolicy,
     path: &Path,
 ) -> Result<EvalReport> {
     let name = p.display_name();
@@ -248,10 +256,7 @@ fn report_for(
             Err(e) => eprintln!("{e}; evaluating again"),
         }
     }
-    let factory = || {
-        p.build(&spec.sim)
-            .map_err(|e| EvalError::Policy(format!("{e:#}")))
-    };
+    let factory = || p.build().map_err(|e| EvalError::Policy(format!("{e:#}")));
     let report = evaluate(spec, &name, &factory, a.threads, !a.quiet).with_context(|| {
         format!(
             "evaluating {name} on {} crossing with {} humans",
@@ -361,14 +366,14 @@ fn tables(a: &ReproduceArgs, reports: &[EvalReport], skipped: &[String]) -> Resu
 fn fig5(
     a: &ReproduceArgs,
     sim: &SimConfig,
-    methods: &[PolicyArgs],
+    methods: &[PreparedPolicy],
 ) -> Result<Vec<(String, PathBuf)>> {
     let seed = case_seed(Phase::Test, a.case);
     let mut out = Vec::new();
     for p in methods {
         let name = p.display_name();
         let mut world = scenario::generate(ScenarioKind::Circle, sim, 10, seed);
-        let mut policy = p.build(sim)?;
+        let mut policy = p.build()?;
         let (rec, traj) = run_episode(&mut world, sim, policy.as_mut(), a.case, seed, true)
             .with_context(|| format!("{name} on case {}", a.case))?;
         let traj = traj.context("run_episode returned no trajectory although asked for one")?;
