@@ -11,6 +11,7 @@
 //! geometry → sim → policy → { train, eval } → nav → ros → bag → nodes → bin/
 //! ```
 //!
+//! - [`range`]: value ranges and the one out-of-range error, below every layer.
 //! - [`geometry`]: vectors, angles, the swept-segment distance.
 //! - [`sim`]: agents, ORCA, Social Force, scenarios, world step, reward, metrics.
 //! - [`policy`]: joint state, actions, one-step lookahead, value networks, model files.
@@ -32,6 +33,7 @@ pub mod nav;
 #[cfg(feature = "ros")]
 pub mod nodes;
 pub mod policy;
+pub mod range;
 #[cfg(feature = "ros")]
 pub mod ros;
 pub mod sim;

@@ -1,11 +1,15 @@
 //! [`NavConfig`]: the validated configuration of the navigation core.
 //!
-//! This module owns the field list, the defaults (one `impl Default`) and the range checks. It
-//! does not know parameter names of the ROS node or YAML files: `ros/params.rs` turns its raw
-//! `NavParams` into a `NavConfig` and calls [`NavConfig::validate`] (DESIGN §6, STYLE §6
+//! This module owns the field list, the defaults (one constant, [`NavConfig::DEFAULT`], which
+//! `impl Default` returns) and the valid range of every field (one constant each, e.g.
+//! [`NavConfig::MAX_SPEED`]), checked by [`NavConfig::validate`]. It does not know parameter
+//! names of the ROS node or YAML files: the node's parameter table
+//! (`nodes/nav/params.rs`) takes each row's default and range from these constants, so that
+//! the node, its README table and the core cannot disagree (DESIGN §6, STYLE §6
 //! "Parameters"). Invalid values are rejected with [`ConfigError::OutOfRange`], never fixed.
 
 use super::error::ConfigError;
+use crate::range::Range;
 
 /// Configuration of the navigation core. SI units; every default is stated on its field and
 /// set in the one `impl Default`. Build it, then [`NavConfig::validate`] it (the
@@ -57,43 +61,50 @@ pub struct NavConfig {
 
 impl Default for NavConfig {
     fn default() -> Self {
-        NavConfig {
-            control_period: 0.25,
-            input_timeout: 0.5,
-            goal_timeout: 0.5,
-            robot_radius: 0.3,
-            v_pref: 1.0,
-            human_radius: 0.3,
-            max_humans: 20,
-            max_speed: 1.0,
-            max_accel: 2.0,
-            goal_tolerance: 0.3,
-            predict_humans: true,
-            max_human_speed: 5.0,
-        }
-    }
-}
-
-/// Checks `min < value ≤ max` (NaN fails).
-fn check_open_closed(
-    name: &'static str,
-    value: f64,
-    min: f64,
-    max: f64,
-) -> Result<(), ConfigError> {
-    if value > min && value <= max {
-        Ok(())
-    } else {
-        Err(ConfigError::OutOfRange {
-            name,
-            value,
-            min,
-            max,
-        })
+        NavConfig::DEFAULT
     }
 }
 
 impl NavConfig {
+    /// The defaults stated on the fields.
+    pub const DEFAULT: NavConfig = NavConfig {
+        control_period: 0.25,
+        input_timeout: 0.5,
+        goal_timeout: 0.5,
+        robot_radius: 0.3,
+        v_pref: 1.0,
+        human_radius: 0.3,
+        max_humans: 20,
+        max_speed: 1.0,
+        max_accel: 2.0,
+        goal_tolerance: 0.3,
+        predict_humans: true,
+        max_human_speed: 5.0,
+    };
+
+    /// Valid `control_period`, s.
+    pub const CONTROL_PERIOD: Range = Range::open_closed(0.0, 5.0);
+    /// Valid `input_timeout`, s.
+    pub const INPUT_TIMEOUT: Range = Range::open_closed(0.0, 60.0);
+    /// Valid `goal_timeout`, s (`inf`: a goal sent once).
+    pub const GOAL_TIMEOUT: Range = Range::open_closed(0.0, f64::INFINITY);
+    /// Valid `robot_radius`, m.
+    pub const ROBOT_RADIUS: Range = Range::open_closed(0.0, 5.0);
+    /// Valid `v_pref`, m/s.
+    pub const V_PREF: Range = Range::open_closed(0.0, 10.0);
+    /// Valid `human_radius`, m.
+    pub const HUMAN_RADIUS: Range = Range::open_closed(0.0, 5.0);
+    /// Valid `max_humans`.
+    pub const MAX_HUMANS: Range = Range::closed(1.0, 1000.0);
+    /// Valid `max_speed`, m/s.
+    pub const MAX_SPEED: Range = Range::open_closed(0.0, 10.0);
+    /// Valid `max_accel`, m/s².
+    pub const MAX_ACCEL: Range = Range::open_closed(0.0, 100.0);
+    /// Valid `goal_tolerance`, m.
+    pub const GOAL_TOLERANCE: Range = Range::open_closed(0.0, 10.0);
+    /// Valid `max_human_speed`, m/s.
+    pub const MAX_HUMAN_SPEED: Range = Range::open_closed(0.0, 100.0);
+
     /// Checks every field against the range stated in its doc; the first violation is
     /// returned. Nothing is adjusted.
     ///
@@ -101,31 +112,28 @@ impl NavConfig {
     /// use camrl::nav::{ConfigError, NavConfig};
     /// assert!(NavConfig::default().validate().is_ok());
     /// let bad = NavConfig { max_speed: -1.0, ..NavConfig::default() };
-    /// assert!(matches!(bad.validate(), Err(ConfigError::OutOfRange { name: "max_speed", .. })));
+    /// assert!(matches!(bad.validate(), Err(ConfigError::OutOfRange(e)) if e.name == "max_speed"));
     /// ```
     pub fn validate(&self) -> Result<(), ConfigError> {
         let ranges = [
-            ("control_period", self.control_period, 5.0),
-            ("input_timeout", self.input_timeout, 60.0),
-            ("goal_timeout", self.goal_timeout, f64::INFINITY),
-            ("robot_radius", self.robot_radius, 5.0),
-            ("v_pref", self.v_pref, 10.0),
-            ("human_radius", self.human_radius, 5.0),
-            ("max_speed", self.max_speed, 10.0),
-            ("max_accel", self.max_accel, 100.0),
-            ("goal_tolerance", self.goal_tolerance, 10.0),
-            ("max_human_speed", self.max_human_speed, 100.0),
+            ("control_period", self.control_period, Self::CONTROL_PERIOD),
+            ("input_timeout", self.input_timeout, Self::INPUT_TIMEOUT),
+            ("goal_timeout", self.goal_timeout, Self::GOAL_TIMEOUT),
+            ("robot_radius", self.robot_radius, Self::ROBOT_RADIUS),
+            ("v_pref", self.v_pref, Self::V_PREF),
+            ("human_radius", self.human_radius, Self::HUMAN_RADIUS),
+            ("max_speed", self.max_speed, Self::MAX_SPEED),
+            ("max_accel", self.max_accel, Self::MAX_ACCEL),
+            ("goal_tolerance", self.goal_tolerance, Self::GOAL_TOLERANCE),
+            (
+                "max_human_speed",
+                self.max_human_speed,
+                Self::MAX_HUMAN_SPEED,
+            ),
+            ("max_humans", self.max_humans as f64, Self::MAX_HUMANS),
         ];
-        for (name, value, max) in ranges {
-            check_open_closed(name, value, 0.0, max)?;
-        }
-        if !(1..=1000).contains(&self.max_humans) {
-            return Err(ConfigError::OutOfRange {
-                name: "max_humans",
-                value: self.max_humans as f64,
-                min: 1.0,
-                max: 1000.0,
-            });
+        for (name, value, range) in ranges {
+            range.check(name, value)?;
         }
         Ok(())
     }
@@ -147,7 +155,7 @@ mod tests {
 
     fn rejected(cfg: NavConfig) -> &'static str {
         match cfg.validate() {
-            Err(ConfigError::OutOfRange { name, .. }) => name,
+            Err(ConfigError::OutOfRange(e)) => e.name,
             Ok(()) => "accepted",
         }
     }
@@ -227,12 +235,11 @@ mod tests {
         .validate();
         assert_eq!(
             e,
-            Err(ConfigError::OutOfRange {
+            Err(ConfigError::OutOfRange(crate::range::RangeError {
                 name: "v_pref",
                 value: 20.0,
-                min: 0.0,
-                max: 10.0
-            })
+                range: Range::open_closed(0.0, 10.0)
+            }))
         );
     }
 }

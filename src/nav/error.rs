@@ -8,6 +8,8 @@
 
 use std::fmt;
 
+use crate::range::RangeError;
+
 /// One of the three input streams of the navigator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum InputKind {
@@ -99,19 +101,10 @@ impl NavError {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ConfigError {
-    /// A value is NaN or outside its valid range (bounds as documented on the field; an open
-    /// bound such as "`> 0`" is reported as `min = 0`).
-    #[error("`{name}` = {value} is out of range [{min}, {max}]")]
-    OutOfRange {
-        /// Field name.
-        name: &'static str,
-        /// Offending value.
-        value: f64,
-        /// Lower bound.
-        min: f64,
-        /// Upper bound.
-        max: f64,
-    },
+    /// A value is NaN or outside its valid range (the field's range constant on
+    /// [`crate::nav::NavConfig`], e.g. [`crate::nav::NavConfig::MAX_SPEED`]).
+    #[error(transparent)]
+    OutOfRange(#[from] RangeError),
 }
 
 #[cfg(test)]
@@ -134,12 +127,11 @@ mod tests {
             "no goal received yet"
         );
         assert_eq!(e.label(), "stale_input");
-        let c = ConfigError::OutOfRange {
+        let c = ConfigError::OutOfRange(RangeError {
             name: "max_speed",
             value: -1.0,
-            min: 0.0,
-            max: 10.0,
-        };
-        assert_eq!(c.to_string(), "`max_speed` = -1 is out of range [0, 10]");
+            range: crate::range::Range::open_closed(0.0, 10.0),
+        });
+        assert_eq!(c.to_string(), "`max_speed` = -1 is out of range (0, 10]");
     }
 }

@@ -12,6 +12,7 @@
 //! the speeds 0.129, 0.286, 0.478, 0.713 and 1.0 m/s for `v_pref` = 1 m/s.
 
 use crate::geometry::Vec2;
+use crate::range::{Range, RangeError};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{E, TAU};
 
@@ -42,17 +43,8 @@ impl Default for ActionSpaceConfig {
 #[non_exhaustive]
 pub enum ActionSpaceError {
     /// A count is out of its valid range.
-    #[error("`{name}` = {value} is out of range [{min}, {max}]")]
-    OutOfRange {
-        /// Field name.
-        name: &'static str,
-        /// Offending value.
-        value: usize,
-        /// Lower bound.
-        min: usize,
-        /// Upper bound.
-        max: usize,
-    },
+    #[error(transparent)]
+    OutOfRange(#[from] RangeError),
 }
 
 /// One discrete action.
@@ -222,16 +214,8 @@ fn check_range(
     min: usize,
     max: usize,
 ) -> Result<(), ActionSpaceError> {
-    if (min..=max).contains(&value) {
-        Ok(())
-    } else {
-        Err(ActionSpaceError::OutOfRange {
-            name,
-            value,
-            min,
-            max,
-        })
-    }
+    // Counts are small: exact as f64.
+    Ok(Range::closed(min as f64, max as f64).check(name, value as f64)?)
 }
 
 #[cfg(test)]
@@ -389,12 +373,11 @@ mod tests {
         .unwrap_err();
         assert_eq!(
             err,
-            ActionSpaceError::OutOfRange {
+            ActionSpaceError::OutOfRange(RangeError {
                 name: "headings",
-                value: 0,
-                min: 1,
-                max: 360
-            }
+                value: 0.0,
+                range: Range::closed(1.0, 360.0)
+            })
         );
         assert!(ActionSpace::new(&ActionSpaceConfig {
             speeds: 0,

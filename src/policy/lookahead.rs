@@ -29,6 +29,7 @@ use super::actions::{ActionSpace, ActionSpaceConfig, ActionSpaceError};
 use super::nets::ValueNet;
 use super::state::{BatchBuilder, JointState, StateError};
 use crate::geometry::{heading_of, limit_velocity, swept_min_distance, Vec2};
+use crate::range::{Range, RangeError};
 use crate::sim::{
     is_collision, step_reward, AgentState, ObservableState, Observation, PolicyError, Preset,
     RewardConfig, SimConfig,
@@ -85,19 +86,9 @@ pub struct VelocityLimits {
 impl VelocityLimits {
     /// Checks both limits are finite and positive.
     pub fn validate(&self) -> Result<(), LookaheadConfigError> {
-        for (name, value) in [
-            ("robot_limits.max_speed", self.max_speed),
-            ("robot_limits.max_accel", self.max_accel),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(LookaheadConfigError::OutOfRange {
-                    name,
-                    value,
-                    min: 0.0,
-                    max: f64::INFINITY,
-                });
-            }
-        }
+        const POSITIVE: Range = Range::open(0.0, f64::INFINITY);
+        POSITIVE.check("robot_limits.max_speed", self.max_speed)?;
+        POSITIVE.check("robot_limits.max_accel", self.max_accel)?;
         Ok(())
     }
 }
@@ -143,17 +134,8 @@ impl LookaheadConfig {
 #[non_exhaustive]
 pub enum LookaheadConfigError {
     /// A value is out of its valid range.
-    #[error("`{name}` = {value} is out of range [{min}, {max}]")]
-    OutOfRange {
-        /// Field name.
-        name: &'static str,
-        /// Offending value.
-        value: f64,
-        /// Lower bound.
-        min: f64,
-        /// Upper bound.
-        max: f64,
-    },
+    #[error(transparent)]
+    OutOfRange(#[from] RangeError),
     /// The action space is invalid.
     #[error("invalid action space: {0}")]
     Actions(#[from] ActionSpaceError),
@@ -190,16 +172,12 @@ pub struct Lookahead {
 }
 
 impl Lookahead {
+    /// Valid discount factor γ.
+    pub const GAMMA: Range = Range::open_closed(0.0, 1.0);
+
     /// Validates `config` and builds the engine.
     pub fn new(config: &LookaheadConfig) -> Result<Self, LookaheadConfigError> {
-        if !(config.gamma > 0.0 && config.gamma <= 1.0) {
-            return Err(LookaheadConfigError::OutOfRange {
-                name: "gamma",
-                value: config.gamma,
-                min: 0.0,
-                max: 1.0,
-            });
-        }
+        Self::GAMMA.check("gamma", config.gamma)?;
         if let Some(l) = &config.robot_limits {
             l.validate()?;
         }
@@ -545,12 +523,11 @@ mod tests {
         .unwrap_err();
         assert_eq!(
             err,
-            LookaheadConfigError::OutOfRange {
+            LookaheadConfigError::OutOfRange(RangeError {
                 name: "gamma",
                 value: 0.0,
-                min: 0.0,
-                max: 1.0
-            }
+                range: Range::open_closed(0.0, 1.0)
+            })
         );
     }
 

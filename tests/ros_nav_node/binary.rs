@@ -31,7 +31,7 @@ fn bad_parameters_exit_with_status_2_and_name_the_parameter() {
     let (code, _, err) = run_bin(&["--ros-args", "-p", "max_speed:=-1"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(
-        err.contains("max_speed") && err.contains("[0.01, 10]"),
+        err.contains("max_speed") && err.contains("(0, 10]"),
         "{err}"
     );
     let (code, _, err) = run_bin(&["--ros-args", "-p", "input_format:=lidar"]);

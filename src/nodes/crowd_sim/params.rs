@@ -15,73 +15,53 @@
 
 use std::path::PathBuf;
 
-use crate::ros::{DefaultValue, ParamError, ParamKind, ParamSet, ParamSpec};
+use crate::range::Range;
+use crate::ros::{ParamError, ParamSet, ParamSpec};
 use crate::sim::{Phase, Preset, ScenarioKind, SimConfig};
-
-/// `(name, kind, default, range, doc)` of one static row.
-const fn row(
-    name: &'static str,
-    kind: ParamKind,
-    default: DefaultValue,
-    range: Option<(f64, f64)>,
-    doc: &'static str,
-) -> ParamSpec {
-    ParamSpec {
-        name,
-        kind,
-        default,
-        range,
-        dynamic: false,
-        doc,
-    }
-}
-
-use DefaultValue as D;
-use ParamKind as K;
 
 /// The parameter table of `camrl_crowd_sim` (the built-in `use_sim_time` is added by
 /// [`ParamSet::new`]; the node refuses `true`: it is the clock).
 #[rustfmt::skip]
 pub const SIM_PARAMS: &[ParamSpec] = &[
-    row("scenario", K::String, D::Str("circle"), None,
+    ParamSpec::string("scenario", "circle",
         "Crossing scenario: `circle` or `square` (DESIGN §2)."),
-    row("preset", K::String, D::Str("paper"), None,
+    ParamSpec::string("preset", "paper",
         "Simulator preset: `paper` (the CAM-RL paper) or `crowdnav` (CrowdNav's defaults and test cases)."),
-    row("humans", K::Int, D::Int(10), Some((0.0, 200.0)),
-        "Number of simulated humans."),
-    row("robot_visible", K::Bool, D::Bool(false), None,
+    ParamSpec::int("humans", 10,
+        "Number of simulated humans.").in_range(Range::closed(0.0, 200.0)),
+    ParamSpec::bool("robot_visible", false,
         "Humans react to the robot (default: the robot is invisible to them, DESIGN §2)."),
-    row("phase", K::String, D::Str("test"), None,
+    ParamSpec::string("phase", "test",
         "Case set: `test` (seeds 1000 + i), `val` (seeds i) or `train` (seeds 2000 + i)."),
-    row("first_case", K::Int, D::Int(0), Some((0.0, 1.0e6)),
-        "Index of the first case of the set."),
-    row("episodes", K::Int, D::Int(10), Some((1.0, 1.0e6)),
-        "Number of episodes (cases first_case, first_case + 1, ...); the node exits 0 after the last."),
-    row("lockstep", K::Bool, D::Bool(true), None,
+    ParamSpec::int("first_case", 0,
+        "Index of the first case of the set.").in_range(Range::closed(0.0, 1.0e6)),
+    ParamSpec::int("episodes", 10,
+        "Number of episodes (cases first_case, first_case + 1, ...); the node exits 0 after the last.").in_range(Range::closed(1.0, 1.0e6)),
+    ParamSpec::bool("lockstep", true,
         "Advance one Δt per received `cmd_vel` (deterministic); false: free-running at `rate`."),
-    row("step_timeout", K::Double, D::Double(10.0), Some((0.01, 3600.0)),
-        "Lockstep: wall seconds to wait for the command of a state before declaring the navigator dead (exit 1). Free-running: a command older than this counts as zero."),
-    row("resend_period", K::Double, D::Double(0.25), Some((0.001, 60.0)),
-        "Lockstep: while waiting, re-publish the current state every this many wall seconds (best-effort samples can be lost before discovery completes)."),
-    row("startup_timeout", K::Double, D::Double(30.0), Some((0.0, 3600.0)),
-        "Wall seconds to wait for a navigator (a `cmd_vel` publisher; subscribers of `humans`, `odom` and `goal_pose`) before the first episode; 0: do not wait."),
-    row("episode_settle", K::Double, D::Double(0.1), Some((0.0, 60.0)),
-        "Wall seconds between publishing a new episode's `/clock` and goal and its first state, so the navigator sees the reset before the new inputs."),
-    row("rate", K::Double, D::Double(1.0), Some((0.01, 100.0)),
-        "Free-running only: simulated seconds per wall second (1 = real time)."),
-    row("odom_frame", K::String, D::Str("odom"), None,
+    ParamSpec::double("step_timeout", 10.0,
+        "Lockstep: wall seconds to wait for the command of a state before declaring the navigator dead (exit 1). Free-running: a command older than this counts as zero.").in_range(Range::closed(0.01, 3600.0)),
+    ParamSpec::double("resend_period", 0.25,
+        "Lockstep: while waiting, re-publish the current state every this many wall seconds (best-effort samples can be lost before discovery completes).").in_range(Range::closed(0.001, 60.0)),
+    ParamSpec::double("startup_timeout", 30.0,
+        "Wall seconds to wait for a navigator (a `cmd_vel` publisher; subscribers of `humans`, `odom` and `goal_pose`) before the first episode; 0: do not wait.").in_range(Range::closed(0.0, 3600.0)),
+    ParamSpec::double("episode_settle", 0.1,
+        "Wall seconds between publishing a new episode's `/clock` and goal and its first state, so the navigator sees the reset before the new inputs.").in_range(Range::closed(0.0, 60.0)),
+    ParamSpec::double("rate", 1.0,
+        "Free-running only: simulated seconds per wall second (1 = real time).").in_range(Range::closed(0.01, 100.0)),
+    ParamSpec::string("odom_frame", "odom",
         "Fixed frame of odometry, humans and goal (the simulator's world frame)."),
-    row("base_frame", K::String, D::Str("base_link"), None,
+    ParamSpec::string("base_frame", "base_link",
         "The robot's body frame (child of `odom_frame` in `odom` and `/tf`)."),
-    row("enable_stamped_cmd_vel", K::Bool, D::Bool(false), None,
+    ParamSpec::bool("enable_stamped_cmd_vel", false,
         "Subscribe `cmd_vel` as `geometry_msgs/TwistStamped` (Nav2's name); in lockstep only a command stamped with the state's time is taken."),
-    row("report_policy", K::String, D::Str("camrl_nav"), None,
+    ParamSpec::string("report_policy", "camrl_nav",
         "Policy name written into the report and the metrics table (the simulator cannot see which policy drives the robot)."),
-    row("results_json", K::String, D::Str(""), None,
+    ParamSpec::string("results_json", "",
         "Write the evaluation report (same JSON as `camrl eval`) here after the last episode; empty: no file."),
-    row("trajectory_png", K::String, D::Str(""), None,
+    ParamSpec::string("trajectory_png", "",
         "Write a trajectory plot (paper Fig. 5 style) of the first episode here; empty: no plot."),
-    row("record_bag", K::String, D::Str(""), None,
+    ParamSpec::string("record_bag", "",
         "Record the published topics and the received `cmd_vel` into this rosbag2 MCAP directory; empty: no bag."),
 ];
 

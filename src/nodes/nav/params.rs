@@ -1,97 +1,149 @@
-//! The parameters of the `camrl_nav` node: one static table ([`NAV_PARAMS`]) and the
-//! validated [`NavNodeConfig`] it becomes.
+//! The parameters of the `camrl_nav` node: one static table ([`NAV_TABLE`], its ROS rows
+//! [`NAV_PARAMS`]) and the validated [`NavNodeConfig`] it becomes.
 //!
-//! The table is the single source (STYLE §6 "Parameters"): [`crate::ros::ParamSet::load`]
-//! merges defaults < `--params-file` < `-p` against it, [`crate::ros::ParamSet::declare_on`]
-//! declares it on the node with its validator, and [`crate::ros::markdown_table`] renders the
-//! README/`docs/ros.md` table (a test keeps the docs equal to it).
+//! The table is the single source (STYLE §6 "Parameters"). Each row gives the parameter's
+//! name, type, default, range, mutability and description, and where its value goes
+//! ([`Apply`]); a navigation row takes its default and range from the nav core itself
+//! ([`NavConfig::DEFAULT`], [`NavConfig::MAX_SPEED`], …), so neither can be written twice.
+//! From the table: [`crate::ros::ParamSet::load`] merges defaults < `--params-file` < `-p`
+//! and checks every value's type and range once, [`crate::ros::ParamSet::declare_on`]
+//! declares it on the node with its validator (the same check for `ros2 param set`),
+//! [`NavNodeConfig::try_from`] maps it onto the configuration, and
+//! [`crate::ros::markdown_table`] renders the README/`docs/ros.md` table (a test keeps the
+//! docs equal to it).
 //!
 //! How values become a configuration ([`NavNodeConfig::try_from`]):
 //! 1. every value was already type- and range-checked by the [`ParamSet`] (its source named
-//!    in errors);
+//!    in errors), against the nav core's own ranges;
 //! 2. string choices (`policy`, `input_format`) must be one of their listed values, frames
 //!    non-empty and distinct;
-//! 3. the navigation fields build a [`NavConfig`] which [`NavConfig::validate`] checks again
-//!    (cross-field and open bounds).
+//! 3. every other row writes its field ([`Apply`]); the [`crate::nav::Navigator`] keeps its
+//!    own [`NavConfig::validate`] for callers without parameters.
 //!
 //! Nothing is adjusted: a bad value is an error naming the parameter, never a warning and a
 //! substitute.
 
 use std::path::PathBuf;
 
-use crate::nav::{ConfigError, NavConfig};
-use crate::ros::{
-    DefaultValue, ParamError, ParamKind, ParamSet, ParamSource, ParamSpec, ParamValue, USE_SIM_TIME,
-};
+use crate::nav::NavConfig;
+use crate::range::{Range, RangeError};
+use crate::ros::{ParamError, ParamSet, ParamSource, ParamSpec, ParamValue, USE_SIM_TIME};
 
-const fn row(
-    name: &'static str,
-    kind: ParamKind,
-    default: DefaultValue,
-    range: Option<(f64, f64)>,
-    dynamic: bool,
-    doc: &'static str,
-) -> ParamSpec {
-    ParamSpec {
-        name,
-        kind,
-        default,
-        range,
-        dynamic,
-        doc,
+/// Where the value of a row goes in the [`NavNodeConfig`].
+#[derive(Debug, Clone, Copy)]
+pub enum Apply {
+    /// A `double` field.
+    Double(fn(&mut NavNodeConfig, f64)),
+    /// A count: an `int` row whose range keeps it positive.
+    Count(fn(&mut NavNodeConfig, usize)),
+    /// A `bool` field.
+    Bool(fn(&mut NavNodeConfig, bool)),
+    /// Read by [`NavNodeConfig::try_from`] itself: string choices and frames, checked there.
+    Parsed,
+}
+
+/// One row of the table: the ROS parameter and where its value goes.
+#[derive(Debug, Clone, Copy)]
+pub struct NavParam {
+    /// Name, type, default, range, mutability, description.
+    pub spec: ParamSpec,
+    /// Where the value goes.
+    pub apply: Apply,
+}
+
+const fn to(spec: ParamSpec, apply: Apply) -> NavParam {
+    NavParam { spec, apply }
+}
+
+const fn parsed(spec: ParamSpec) -> NavParam {
+    NavParam {
+        spec,
+        apply: Apply::Parsed,
     }
 }
 
-use DefaultValue as D;
-use ParamKind as K;
+/// `ParamSpec` rows of `rows`, in order (a `const` copy, so that both tables stay one).
+const fn specs<const N: usize>(rows: &[NavParam; N]) -> [ParamSpec; N] {
+    let mut out = [USE_SIM_TIME; N];
+    let mut i = 0;
+    while i < N {
+        out[i] = rows[i].spec;
+        i += 1;
+    }
+    out
+}
+
+use ParamSpec as P;
+const D: NavConfig = NavConfig::DEFAULT;
+
+#[rustfmt::skip]
+const ROWS: [NavParam; 22] = [
+    parsed(P::string("policy", "learned",
+        "`learned`: the value network of `model_path` in a one-step lookahead; `orca`: RVO2's ORCA (no model; tests, baselines).")),
+    parsed(P::string("model_path", "models/cam_rl.safetensors",
+        "Model file (safetensors with camrl metadata) of `policy: learned`; relative to the working directory. Any architecture (cam_rl, sarl, lstm_rl, cadrl).")),
+    parsed(P::string("input_format", "tracked_humans",
+        "`tracked_humans`: subscribe `humans` (camrl_msgs/TrackedHumanArray); `people`: subscribe `people` (people_msgs/People).")),
+    to(P::double("control_period", D.control_period,
+        "Decision period, s (the training Δt); a steady-clock timer. Unused with `tick_on_input`.").in_range(NavConfig::CONTROL_PERIOD),
+        Apply::Double(|c, v| c.nav.control_period = v)),
+    to(P::bool("tick_on_input", false,
+        "Lockstep: no timer; decide once per new humans + odom pair with equal stamps and publish exactly one `cmd_vel` for it (a zero while stopped). For simulators only: no watchdog timer."),
+        Apply::Bool(|c, v| c.tick_on_input = v)),
+    to(P::double("input_timeout", D.input_timeout,
+        "Odometry and humans are stale when older than this, s, by receipt (steady clock) or by stamp (ROS clock).").in_range(NavConfig::INPUT_TIMEOUT),
+        Apply::Double(|c, v| c.nav.input_timeout = v)),
+    to(P::double("goal_timeout", D.goal_timeout,
+        "The goal is stale when older than this, s (same two clocks); `.inf` keeps a goal sent once (RViz).").in_range(NavConfig::GOAL_TIMEOUT).dynamic(),
+        Apply::Double(|c, v| c.nav.goal_timeout = v)),
+    to(P::int("max_humans", D.max_humans as i64,
+        "At most this many humans, the nearest, go to the policy.").in_range(NavConfig::MAX_HUMANS),
+        Apply::Count(|c, v| c.nav.max_humans = v)),
+    to(P::double("human_radius", D.human_radius,
+        "Radius of a human whose track has none (radius ≤ 0, or `people` input), m.").in_range(NavConfig::HUMAN_RADIUS),
+        Apply::Double(|c, v| c.nav.human_radius = v)),
+    to(P::double("robot_radius", D.robot_radius,
+        "Robot disc radius, m.").in_range(NavConfig::ROBOT_RADIUS),
+        Apply::Double(|c, v| c.nav.robot_radius = v)),
+    to(P::double("v_pref", D.v_pref,
+        "Preferred speed given to the policy, m/s; the learned action speeds are fractions of it.").in_range(NavConfig::V_PREF),
+        Apply::Double(|c, v| c.nav.v_pref = v)),
+    to(P::double("max_speed", D.max_speed,
+        "Cap on the planar speed of `cmd_vel`, m/s.").in_range(NavConfig::MAX_SPEED).dynamic(),
+        Apply::Double(|c, v| c.nav.max_speed = v)),
+    to(P::double("max_accel", D.max_accel,
+        "Cap on the change of the planar velocity between commands, m/s² (per `control_period`).").in_range(NavConfig::MAX_ACCEL).dynamic(),
+        Apply::Double(|c, v| c.nav.max_accel = v)),
+    to(P::double("goal_tolerance", D.goal_tolerance,
+        "Goal reached when the robot centre is closer than this, m; then one zero and silence until a new goal.").in_range(NavConfig::GOAL_TOLERANCE).dynamic(),
+        Apply::Double(|c, v| c.nav.goal_tolerance = v)),
+    to(P::bool("predict_humans", D.predict_humans,
+        "Move human positions forward to the decision time by their velocity before planning."),
+        Apply::Bool(|c, v| c.nav.predict_humans = v)),
+    to(P::double("max_human_speed", D.max_human_speed,
+        "Tracks faster than this, m/s, make the humans message invalid (stop).").in_range(NavConfig::MAX_HUMAN_SPEED),
+        Apply::Double(|c, v| c.nav.max_human_speed = v)),
+    to(P::bool("enable_stamped_cmd_vel", false,
+        "Publish `cmd_vel` as geometry_msgs/TwistStamped (frame `base_frame`, stamp = decision time) instead of Twist."),
+        Apply::Bool(|c, v| c.enable_stamped_cmd_vel = v)),
+    parsed(P::string("odom_frame", "odom",
+        "Fixed frame of odometry, humans and goal (messages in another non-empty frame are rejected: no TF lookup); frame of the markers.")),
+    parsed(P::string("base_frame", "base_link",
+        "Robot body frame: `child_frame_id` of odometry, frame of `cmd_vel`.")),
+    to(P::bool("publish_markers", true,
+        "Publish `~/markers` (visualization_msgs/MarkerArray: humans by attention, chosen velocity, goal, robot).").dynamic(),
+        Apply::Bool(|c, v| c.publish_markers = v)),
+    to(P::double("diagnostics_period", 1.0,
+        "Period of `/diagnostics`, s (steady clock), plus one report at every change of state; `0`: every decision.").in_range(Range::closed(0.0, 60.0)),
+        Apply::Double(|c, v| c.diagnostics_period = v)),
+    to(USE_SIM_TIME, Apply::Bool(|c, v| c.use_sim_time = v)),
+];
 
 /// The `camrl_nav` parameter table, in documentation order (`use_sim_time` included).
-#[rustfmt::skip]
-pub const NAV_PARAMS: &[ParamSpec] = &[
-    row("policy", K::String, D::Str("learned"), None, false,
-        "`learned`: the value network of `model_path` in a one-step lookahead; `orca`: RVO2's ORCA (no model; tests, baselines)."),
-    row("model_path", K::String, D::Str("models/cam_rl.safetensors"), None, false,
-        "Model file (safetensors with camrl metadata) of `policy: learned`; relative to the working directory. Any architecture (cam_rl, sarl, lstm_rl, cadrl)."),
-    row("input_format", K::String, D::Str("tracked_humans"), None, false,
-        "`tracked_humans`: subscribe `humans` (camrl_msgs/TrackedHumanArray); `people`: subscribe `people` (people_msgs/People)."),
-    row("control_period", K::Double, D::Double(0.25), Some((0.01, 5.0)), false,
-        "Decision period, s (the training Δt); a steady-clock timer. Unused with `tick_on_input`."),
-    row("tick_on_input", K::Bool, D::Bool(false), None, false,
-        "Lockstep: no timer; decide once per new humans + odom pair with equal stamps and publish exactly one `cmd_vel` for it (a zero while stopped). For simulators only: no watchdog timer."),
-    row("input_timeout", K::Double, D::Double(0.5), Some((0.01, 60.0)), false,
-        "Odometry and humans are stale when older than this, s, by receipt (steady clock) or by stamp (ROS clock)."),
-    row("goal_timeout", K::Double, D::Double(0.5), Some((0.01, f64::INFINITY)), true,
-        "The goal is stale when older than this, s (same two clocks); `.inf` keeps a goal sent once (RViz)."),
-    row("max_humans", K::Int, D::Int(20), Some((1.0, 1000.0)), false,
-        "At most this many humans, the nearest, go to the policy."),
-    row("human_radius", K::Double, D::Double(0.3), Some((0.01, 5.0)), false,
-        "Radius of a human whose track has none (radius ≤ 0, or `people` input), m."),
-    row("robot_radius", K::Double, D::Double(0.3), Some((0.01, 5.0)), false,
-        "Robot disc radius, m."),
-    row("v_pref", K::Double, D::Double(1.0), Some((0.01, 10.0)), false,
-        "Preferred speed given to the policy, m/s; the learned action speeds are fractions of it."),
-    row("max_speed", K::Double, D::Double(1.0), Some((0.01, 10.0)), true,
-        "Cap on the planar speed of `cmd_vel`, m/s."),
-    row("max_accel", K::Double, D::Double(2.0), Some((0.01, 100.0)), true,
-        "Cap on the change of the planar velocity between commands, m/s² (per `control_period`)."),
-    row("goal_tolerance", K::Double, D::Double(0.3), Some((0.01, 10.0)), true,
-        "Goal reached when the robot centre is closer than this, m; then one zero and silence until a new goal."),
-    row("predict_humans", K::Bool, D::Bool(true), None, false,
-        "Move human positions forward to the decision time by their velocity before planning."),
-    row("max_human_speed", K::Double, D::Double(5.0), Some((0.1, 100.0)), false,
-        "Tracks faster than this, m/s, make the humans message invalid (stop)."),
-    row("enable_stamped_cmd_vel", K::Bool, D::Bool(false), None, false,
-        "Publish `cmd_vel` as geometry_msgs/TwistStamped (frame `base_frame`, stamp = decision time) instead of Twist."),
-    row("odom_frame", K::String, D::Str("odom"), None, false,
-        "Fixed frame of odometry, humans and goal (messages in another non-empty frame are rejected: no TF lookup); frame of the markers."),
-    row("base_frame", K::String, D::Str("base_link"), None, false,
-        "Robot body frame: `child_frame_id` of odometry, frame of `cmd_vel`."),
-    row("publish_markers", K::Bool, D::Bool(true), None, true,
-        "Publish `~/markers` (visualization_msgs/MarkerArray: humans by attention, chosen velocity, goal, robot)."),
-    row("diagnostics_period", K::Double, D::Double(1.0), Some((0.0, 60.0)), false,
-        "Period of `/diagnostics`, s (steady clock), plus one report at every change of state; `0`: every decision."),
-    USE_SIM_TIME,
-];
+pub const NAV_TABLE: &[NavParam] = &ROWS;
+
+/// The ROS rows of [`NAV_TABLE`]: what the node declares, checks and documents.
+pub const NAV_PARAMS: &[ParamSpec] = &specs(&ROWS);
 
 /// Which robot policy the node runs.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -125,7 +177,7 @@ impl InputFormat {
 }
 
 /// The validated configuration of the `camrl_nav` node. Defaults and ranges are those of
-/// [`NAV_PARAMS`] (one row per field, same name).
+/// [`NAV_TABLE`] (one row per field, same name).
 #[derive(Debug, Clone, PartialEq)]
 pub struct NavNodeConfig {
     /// The navigation core's configuration (control period, timeouts, limits, radii…).
@@ -182,9 +234,6 @@ pub enum NavParamsError {
     /// `policy: learned` with an empty `model_path`.
     #[error("parameter `model_path` is empty but `policy` is `learned`")]
     MissingModelPath,
-    /// The navigation core rejected the values.
-    #[error("invalid navigation parameter: {0}")]
-    Nav(#[from] ConfigError),
 }
 
 const POLICIES: &[&str] = &["learned", "orca"];
@@ -226,15 +275,18 @@ fn frame(params: &ParamSet, name: &'static str) -> Result<String, NavParamsError
     Ok(value.to_string())
 }
 
-fn count(params: &ParamSet, name: &'static str) -> Result<usize, NavParamsError> {
+/// The value of a count row (its range keeps it positive: a negative value cannot get here).
+fn count(params: &ParamSet, row: &NavParam) -> Result<usize, NavParamsError> {
+    let name = row.spec.name;
     let value = params.int(name)?;
-    // The table's range keeps it positive; a negative value cannot get here.
     usize::try_from(value).map_err(|_| {
-        NavParamsError::Nav(ConfigError::OutOfRange {
-            name,
-            value: value as f64,
-            min: 1.0,
-            max: 1000.0,
+        NavParamsError::Param(ParamError::OutOfRange {
+            error: RangeError {
+                name,
+                value: value as f64,
+                range: row.spec.range.unwrap_or(Range::closed(0.0, f64::INFINITY)),
+            },
+            origin: params.source(name).cloned().unwrap_or(ParamSource::Default),
         })
     })
 }
@@ -275,33 +327,29 @@ impl TryFrom<&ParamSet> for NavNodeConfig {
                 reason: "must differ from `odom_frame`",
             });
         }
-        let nav = NavConfig {
-            control_period: p.double("control_period")?,
-            input_timeout: p.double("input_timeout")?,
-            goal_timeout: p.double("goal_timeout")?,
-            robot_radius: p.double("robot_radius")?,
-            v_pref: p.double("v_pref")?,
-            human_radius: p.double("human_radius")?,
-            max_humans: count(p, "max_humans")?,
-            max_speed: p.double("max_speed")?,
-            max_accel: p.double("max_accel")?,
-            goal_tolerance: p.double("goal_tolerance")?,
-            predict_humans: p.bool("predict_humans")?,
-            max_human_speed: p.double("max_human_speed")?,
-        }
-        .validated()?;
-        Ok(NavNodeConfig {
-            nav,
+        // Every field not parsed above is written by its row below.
+        let mut config = NavNodeConfig {
+            nav: NavConfig::DEFAULT,
             policy,
             input_format,
-            tick_on_input: p.bool("tick_on_input")?,
-            enable_stamped_cmd_vel: p.bool("enable_stamped_cmd_vel")?,
+            tick_on_input: false,
+            enable_stamped_cmd_vel: false,
             odom_frame,
             base_frame,
-            publish_markers: p.bool("publish_markers")?,
-            diagnostics_period: p.double("diagnostics_period")?,
-            use_sim_time: p.bool(USE_SIM_TIME.name)?,
-        })
+            publish_markers: false,
+            diagnostics_period: 0.0,
+            use_sim_time: false,
+        };
+        for row in NAV_TABLE {
+            let name = row.spec.name;
+            match row.apply {
+                Apply::Double(set) => set(&mut config, p.double(name)?),
+                Apply::Bool(set) => set(&mut config, p.bool(name)?),
+                Apply::Count(set) => set(&mut config, count(p, row)?),
+                Apply::Parsed => {}
+            }
+        }
+        Ok(config)
     }
 }
 
@@ -380,6 +428,76 @@ mod tests {
         ] {
             assert!(NAV_PARAMS.iter().any(|s| s.name == name), "{name}");
         }
+    }
+
+    /// A valid value other than the default of a numeric or boolean row.
+    fn other_value(spec: &ParamSpec) -> ParamValue {
+        let range = spec.range.unwrap_or(Range::closed(0.0, f64::INFINITY));
+        match spec.default.value() {
+            ParamValue::Bool(b) => ParamValue::Bool(!b),
+            ParamValue::Int(i) => ParamValue::Int(i + 1),
+            ParamValue::Double(d) if range.max.is_finite() => {
+                ParamValue::Double((d + range.max) / 2.0)
+            }
+            ParamValue::Double(d) => ParamValue::Double(d * 2.0),
+            other => panic!("{}: not a bound kind: {other:?}", spec.name),
+        }
+    }
+
+    #[test]
+    fn every_bound_row_writes_the_field_of_its_name() {
+        let defaults = format!("{:?}", with(&[]).expect("defaults"));
+        for row in NAV_TABLE {
+            if matches!(row.apply, Apply::Parsed) {
+                continue;
+            }
+            let name = row.spec.name;
+            let value = other_value(&row.spec);
+            let cfg = with(&[(name, value.clone())]).expect(name);
+            let shown = match &value {
+                ParamValue::Double(d) => format!("{name}: {d:?}"),
+                ParamValue::Int(i) => format!("{name}: {i}"),
+                ParamValue::Bool(b) => format!("{name}: {b}"),
+                other => panic!("{other:?}"),
+            };
+            let debug = format!("{cfg:?}");
+            assert!(
+                debug.contains(&shown),
+                "{name} did not reach its field: {debug}"
+            );
+            assert!(
+                !defaults.contains(&shown),
+                "{name}: the default already is {shown}"
+            );
+        }
+    }
+
+    #[test]
+    fn navigation_rows_take_the_nav_cores_ranges_and_each_is_checked_once_at_load() {
+        // Every range the core checks is the range the table declares (it is the same
+        // constant): values at the ends are accepted by both, just outside by both.
+        let core = [
+            ("control_period", NavConfig::CONTROL_PERIOD),
+            ("input_timeout", NavConfig::INPUT_TIMEOUT),
+            ("goal_timeout", NavConfig::GOAL_TIMEOUT),
+            ("robot_radius", NavConfig::ROBOT_RADIUS),
+            ("v_pref", NavConfig::V_PREF),
+            ("human_radius", NavConfig::HUMAN_RADIUS),
+            ("max_humans", NavConfig::MAX_HUMANS),
+            ("max_speed", NavConfig::MAX_SPEED),
+            ("max_accel", NavConfig::MAX_ACCEL),
+            ("goal_tolerance", NavConfig::GOAL_TOLERANCE),
+            ("max_human_speed", NavConfig::MAX_HUMAN_SPEED),
+        ];
+        for (name, range) in core {
+            let spec = NAV_PARAMS.iter().find(|s| s.name == name).expect(name);
+            assert_eq!(spec.range, Some(range), "{name}");
+        }
+        // max_speed: the nav core's `(0, 10]` (the table used to say `[0.01, 10]`).
+        assert!(with(&[("max_speed", ParamValue::Double(0.005))]).is_ok());
+        assert!(with(&[("max_speed", ParamValue::Double(10.0))]).is_ok());
+        let err = with(&[("max_speed", ParamValue::Double(0.0))]).expect_err("open end");
+        assert!(err.to_string().contains("(0, 10]"), "{err}");
     }
 
     #[test]

@@ -5,6 +5,7 @@ use super::{Decision, HumanPrediction, Lookahead, LookaheadConfig, LookaheadConf
 use crate::geometry::Vec2;
 use crate::policy::nets::{NetKind, ValueNet};
 use crate::policy::state::JointState;
+use crate::range::Range;
 use crate::sim::{Observation, PolicyError, RobotPolicy};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -128,14 +129,7 @@ impl LookaheadPolicy {
 
     /// Sets the exploration rate ε (range `[0, 1]`; out of range is rejected).
     pub fn set_epsilon(&mut self, epsilon: f64) -> Result<(), LookaheadConfigError> {
-        if !(0.0..=1.0).contains(&epsilon) {
-            return Err(LookaheadConfigError::OutOfRange {
-                name: "epsilon",
-                value: epsilon,
-                min: 0.0,
-                max: 1.0,
-            });
-        }
+        Range::closed(0.0, 1.0).check("epsilon", epsilon)?;
         self.epsilon = epsilon;
         Ok(())
     }

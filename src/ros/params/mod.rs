@@ -26,6 +26,8 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use crate::range::Range;
+
 mod dump;
 mod file;
 mod value;
@@ -47,23 +49,88 @@ pub struct ParamSpec {
     pub kind: ParamKind,
     /// Default value, of `kind`.
     pub default: DefaultValue,
-    /// Inclusive `(min, max)` for numeric kinds; `None`: unbounded.
-    pub range: Option<(f64, f64)>,
+    /// Valid values of a numeric kind (an `int` is compared as `f64`); `None`: unbounded.
+    pub range: Option<Range>,
     /// Whether `ros2 param set` may change it at run time.
     pub dynamic: bool,
     /// One line for the README: meaning, unit.
     pub doc: &'static str,
 }
 
+impl ParamSpec {
+    const fn row(
+        name: &'static str,
+        kind: ParamKind,
+        default: DefaultValue,
+        doc: &'static str,
+    ) -> Self {
+        ParamSpec {
+            name,
+            kind,
+            default,
+            range: None,
+            dynamic: false,
+            doc,
+        }
+    }
+
+    /// A static `bool` row.
+    pub const fn bool(name: &'static str, default: bool, doc: &'static str) -> Self {
+        Self::row(name, ParamKind::Bool, DefaultValue::Bool(default), doc)
+    }
+
+    /// A static, unbounded `int` row.
+    pub const fn int(name: &'static str, default: i64, doc: &'static str) -> Self {
+        Self::row(name, ParamKind::Int, DefaultValue::Int(default), doc)
+    }
+
+    /// A static, unbounded `double` row.
+    pub const fn double(name: &'static str, default: f64, doc: &'static str) -> Self {
+        Self::row(name, ParamKind::Double, DefaultValue::Double(default), doc)
+    }
+
+    /// A static `string` row.
+    pub const fn string(name: &'static str, default: &'static str, doc: &'static str) -> Self {
+        Self::row(name, ParamKind::String, DefaultValue::Str(default), doc)
+    }
+
+    /// A static `string_array` row.
+    pub const fn string_array(
+        name: &'static str,
+        default: &'static [&'static str],
+        doc: &'static str,
+    ) -> Self {
+        Self::row(
+            name,
+            ParamKind::StringArray,
+            DefaultValue::StrArray(default),
+            doc,
+        )
+    }
+
+    /// This row with valid values `range`.
+    pub const fn in_range(self, range: Range) -> Self {
+        ParamSpec {
+            range: Some(range),
+            ..self
+        }
+    }
+
+    /// This row, changeable at run time (`ros2 param set`).
+    pub const fn dynamic(self) -> Self {
+        ParamSpec {
+            dynamic: true,
+            ..self
+        }
+    }
+}
+
 /// The parameter every ROS node has.
-pub const USE_SIM_TIME: ParamSpec = ParamSpec {
-    name: "use_sim_time",
-    kind: ParamKind::Bool,
-    default: DefaultValue::Bool(false),
-    range: None,
-    dynamic: false,
-    doc: "Take ROS time from `/clock` (`rosgraph_msgs/Clock`) instead of the system clock.",
-};
+pub const USE_SIM_TIME: ParamSpec = ParamSpec::bool(
+    "use_sim_time",
+    false,
+    "Take ROS time from `/clock` (`rosgraph_msgs/Clock`) instead of the system clock.",
+);
 
 /// Checks a table: unique names, defaults of the row's kind and inside its range,
 /// ranges only on numeric kinds with `min <= max`.
@@ -83,14 +150,14 @@ pub fn validate_specs(specs: &[ParamSpec]) -> Result<(), ParamError> {
         if default.kind() != spec.kind {
             return Err(bad(spec, "default is not of the row's kind"));
         }
-        if let Some((min, max)) = spec.range {
+        if let Some(range) = spec.range {
             if !matches!(spec.kind, ParamKind::Int | ParamKind::Double) {
                 return Err(bad(spec, "range on a non-numeric parameter"));
             }
-            if min.is_nan() || max.is_nan() || min > max {
+            if !range.is_valid() {
                 return Err(bad(spec, "range min > max"));
             }
-            if default.as_f64().is_some_and(|v| !(min..=max).contains(&v)) {
+            if default.as_f64().is_some_and(|v| !range.contains(v)) {
                 return Err(bad(spec, "default outside the range"));
             }
         }
@@ -113,16 +180,13 @@ fn check_value(
             found,
             origin: source.clone(),
         })?;
-    if let (Some((min, max)), Some(v)) = (spec.range, value.as_f64()) {
-        if !(min..=max).contains(&v) {
-            return Err(ParamError::OutOfRange {
-                name: spec.name.to_string(),
-                value: v,
-                min,
-                max,
+    if let (Some(range), Some(v)) = (spec.range, value.as_f64()) {
+        range
+            .check(spec.name, v)
+            .map_err(|error| ParamError::OutOfRange {
+                error,
                 origin: source.clone(),
-            });
-        }
+            })?;
     }
     Ok(value)
 }
@@ -405,7 +469,7 @@ pub fn markdown_table(specs: &[ParamSpec]) -> String {
             d => format!("`{}`", d.value()),
         };
         let range = match spec.range {
-            Some((min, max)) => format!("[{}, {}]", fmt_bound(min), fmt_bound(max)),
+            Some(range) => range.to_string(),
             None => "—".to_string(),
         };
         let dynamic = if spec.dynamic { " *(dynamic)*" } else { "" };
@@ -422,48 +486,19 @@ pub fn markdown_table(specs: &[ParamSpec]) -> String {
     out
 }
 
-fn fmt_bound(v: f64) -> String {
-    if v.fract() == 0.0 && v.abs() < 1e15 {
-        format!("{v:.0}")
-    } else {
-        format!("{v}")
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const fn row(
-        name: &'static str,
-        kind: ParamKind,
-        default: DefaultValue,
-        range: Option<(f64, f64)>,
-        dynamic: bool,
-        doc: &'static str,
-    ) -> ParamSpec {
-        ParamSpec {
-            name,
-            kind,
-            default,
-            range,
-            dynamic,
-            doc,
-        }
-    }
-
-    use DefaultValue as D;
-    use ParamKind as K;
-
     /// An example table, like a node's.
     #[rustfmt::skip]
     const SPECS: &[ParamSpec] = &[
-        row("max_speed", K::Double, D::Double(1.0), Some((0.0, 2.0)), true, "Maximum speed, m/s."),
-        row("max_humans", K::Int, D::Int(10), Some((1.0, 100.0)), false, "Nearest humans fed to the policy."),
-        row("odom_frame", K::String, D::Str("odom"), None, false, "Frame of the policy | odometry."),
-        row("limits.accel", K::Double, D::Double(2.5), None, false, "Acceleration limit, m/s²."),
-        row("debug_topics", K::StringArray, D::StrArray(&["attention"]), None, false, "Debug outputs."),
-        row("enable_stamped_cmd_vel", K::Bool, D::Bool(false), None, false, "Publish `TwistStamped`."),
+        ParamSpec::double("max_speed", 1.0, "Maximum speed, m/s.").in_range(Range::closed(0.0, 2.0)).dynamic(),
+        ParamSpec::int("max_humans", 10, "Nearest humans fed to the policy.").in_range(Range::closed(1.0, 100.0)),
+        ParamSpec::string("odom_frame", "odom", "Frame of the policy | odometry."),
+        ParamSpec::double("limits.accel", 2.5, "Acceleration limit, m/s²."),
+        ParamSpec::string_array("debug_topics", &["attention"], "Debug outputs."),
+        ParamSpec::bool("enable_stamped_cmd_vel", false, "Publish `TwistStamped`."),
     ];
 
     const NODE: &str = "/robot1/camrl_nav";
@@ -585,15 +620,9 @@ mod tests {
     fn range_errors_report_value_and_bounds() {
         let f = "/**:\n  ros__parameters:\n    max_speed: 2.5\n";
         match apply(&[f]) {
-            Err(ParamError::OutOfRange {
-                name,
-                value,
-                min,
-                max,
-                ..
-            }) => {
+            Err(ParamError::OutOfRange { error, .. }) => {
                 assert_eq!(
-                    (name.as_str(), value, min, max),
+                    (error.name, error.value, error.range.min, error.range.max),
                     ("max_speed", 2.5, 0.0, 2.0)
                 );
             }
@@ -700,9 +729,21 @@ mod tests {
             doc: "",
         };
         assert!(validate_specs(&[row(DefaultValue::Int(1), None)]).is_err());
-        assert!(validate_specs(&[row(DefaultValue::Double(5.0), Some((0.0, 1.0)))]).is_err());
-        assert!(validate_specs(&[row(DefaultValue::Double(0.5), Some((1.0, 0.0)))]).is_err());
-        assert!(validate_specs(&[row(DefaultValue::Double(0.5), Some((0.0, 1.0)))]).is_ok());
+        assert!(validate_specs(&[row(
+            DefaultValue::Double(5.0),
+            Some(Range::closed(0.0, 1.0))
+        )])
+        .is_err());
+        assert!(validate_specs(&[row(
+            DefaultValue::Double(0.5),
+            Some(Range::closed(1.0, 0.0))
+        )])
+        .is_err());
+        assert!(validate_specs(&[row(
+            DefaultValue::Double(0.5),
+            Some(Range::closed(0.0, 1.0))
+        )])
+        .is_ok());
     }
 
     #[test]

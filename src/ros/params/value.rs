@@ -8,6 +8,8 @@ use std::path::PathBuf;
 
 use serde_yaml_ng::Value as Yaml;
 
+use crate::range::RangeError;
+
 /// The type of a parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ParamKind {
@@ -237,16 +239,10 @@ pub enum ParamError {
         origin: ParamSource,
     },
     /// A numeric value outside the table's range.
-    #[error("parameter {name:?} = {value} is outside [{min}, {max}] ({origin})")]
+    #[error("parameter {:?} = {} is outside {} ({origin})", error.name, error.value, error.range)]
     OutOfRange {
-        /// The name.
-        name: String,
-        /// The value.
-        value: f64,
-        /// Inclusive minimum.
-        min: f64,
-        /// Inclusive maximum.
-        max: f64,
+        /// The parameter, its value and range.
+        error: RangeError,
         /// Where it was set.
         origin: ParamSource,
     },
