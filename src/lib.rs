@@ -37,4 +37,6 @@ pub mod range;
 #[cfg(feature = "ros")]
 pub mod ros;
 pub mod sim;
+#[cfg(test)]
+pub(crate) mod testutil;
 pub mod train;

@@ -12,20 +12,19 @@ mod harness;
 
 use std::time::{Duration, Instant};
 
-use camrl::nodes::nav::{NavNode, NavNodeSetup};
+use camrl::nodes::nav::NavNodeSetup;
 use camrl::ros::msgs::builtin_interfaces::Time;
 use camrl::ros::msgs::camrl_msgs::TrackedHumanArray;
-use camrl::ros::msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus};
+use camrl::ros::msgs::diagnostic_msgs::DiagnosticStatus;
 use camrl::ros::msgs::geometry_msgs::{Point, PoseStamped, Twist, TwistStamped};
 use camrl::ros::msgs::nav_msgs::Odometry;
 use camrl::ros::msgs::people_msgs::{People, Person};
 use camrl::ros::msgs::std_msgs::Header;
-use camrl::ros::msgs::visualization_msgs::MarkerArray;
-use camrl::ros::{qos, DdsConfig, RosArgs, RosMessage};
+use camrl::ros::{qos, RosArgs, RosMessage};
 
 use harness::{
-    b, count_nonzero, d, fast, goal, header, humans, is_zero, odometry, s, speed, start_nav,
-    Collected, Feeder, Peer, Scene, SLACK, WAIT,
+    b, count_nonzero, d, fast, goal, header, humans, is_zero, odometry, s, speed, Collected,
+    Feeder, Rig, Scene, SLACK, WAIT,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -34,16 +33,12 @@ use harness::{
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn watchdog_sends_one_zero_when_inputs_stop_then_silence_then_resumes() {
     const DOMAIN: u16 = 100;
-    let nav_ctx = DdsConfig::loopback(DOMAIN).context().expect("ctx");
-    let nav = start_nav(&nav_ctx, &fast(&[]));
-    let mut peer = Peer::new(DOMAIN);
-    let cmds = Collected::start(peer.subscription::<Twist>("/cmd_vel", &qos::COMMAND));
-    let diags =
-        Collected::start(peer.subscription::<DiagnosticArray>("/diagnostics", &qos::RELIABLE));
-    let markers =
-        Collected::start(peer.subscription::<MarkerArray>("/camrl_nav/markers", &qos::RELIABLE));
-    let feeder = Feeder::start(&mut peer, "", Scene::crossing());
-    peer.spin();
+    let mut rig = Rig::start(DOMAIN, &fast(&[]));
+    let cmds = rig.cmd_vel();
+    let diags = rig.diagnostics();
+    let markers = rig.markers("/camrl_nav/markers");
+    let feeder = Feeder::start(&mut rig.peer, "", Scene::crossing());
+    rig.peer.spin();
 
     let t0 = Instant::now();
     assert!(
@@ -91,25 +86,20 @@ async fn watchdog_sends_one_zero_when_inputs_stop_then_silence_then_resumes() {
         "commands did not resume"
     );
     let ok = diags.all().last().map(|(_, a)| a.status[0].level);
-    assert!(nav.is_running());
+    assert!(rig.nav.is_running());
     drop(feeder);
-    nav.shutdown().await;
-    peer.shutdown().await;
-    drop(nav_ctx);
+    rig.stop().await;
     assert!(ok.is_some());
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn reaching_the_goal_sends_one_zero_and_then_nothing() {
     const DOMAIN: u16 = 101;
-    let nav_ctx = DdsConfig::loopback(DOMAIN).context().expect("ctx");
-    let nav = start_nav(&nav_ctx, &fast(&[]));
-    let mut peer = Peer::new(DOMAIN);
-    let cmds = Collected::start(peer.subscription::<Twist>("/cmd_vel", &qos::COMMAND));
-    let diags =
-        Collected::start(peer.subscription::<DiagnosticArray>("/diagnostics", &qos::RELIABLE));
-    let feeder = Feeder::start(&mut peer, "", Scene::crossing());
-    peer.spin();
+    let mut rig = Rig::start(DOMAIN, &fast(&[]));
+    let cmds = rig.cmd_vel();
+    let diags = rig.diagnostics();
+    let feeder = Feeder::start(&mut rig.peer, "", Scene::crossing());
+    rig.peer.spin();
     let t0 = Instant::now();
     assert!(
         cmds.wait_since(t0, |c| count_nonzero(c) >= 2).await,
@@ -135,9 +125,7 @@ async fn reaching_the_goal_sends_one_zero_and_then_nothing() {
         .any(|(_, a)| a.status[0].message.contains("goal reached")
             && a.status[0].level == DiagnosticStatus::OK));
     drop(feeder);
-    nav.shutdown().await;
-    peer.shutdown().await;
-    drop(nav_ctx);
+    rig.stop().await;
 }
 
 /// A message of the humans topic's type name with a shorter layout: the node cannot decode it.
@@ -162,23 +150,22 @@ impl RosMessage for TruncatedHumans {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn nan_and_undecodable_inputs_stop_the_robot_without_killing_the_node() {
     const DOMAIN: u16 = 102;
-    let nav_ctx = DdsConfig::loopback(DOMAIN).context().expect("ctx");
     // A long input timeout: a stop within it comes from the rejection, not from staleness.
-    let nav = start_nav(
-        &nav_ctx,
+    let mut rig = Rig::start(
+        DOMAIN,
         &fast(&[
             ("input_timeout", d(5.0)),
             ("goal_timeout", d(5.0)),
             ("diagnostics_period", d(0.0)),
         ]),
     );
-    let mut peer = Peer::new(DOMAIN);
-    let cmds = Collected::start(peer.subscription::<Twist>("/cmd_vel", &qos::COMMAND));
-    let diags =
-        Collected::start(peer.subscription::<DiagnosticArray>("/diagnostics", &qos::RELIABLE));
-    let bad = peer.publisher::<TruncatedHumans>("/humans", &qos::SENSOR_DATA);
-    let feeder = Feeder::start(&mut peer, "", Scene::crossing());
-    peer.spin();
+    let cmds = rig.cmd_vel();
+    let diags = rig.diagnostics();
+    let bad = rig
+        .peer
+        .publisher::<TruncatedHumans>("/humans", &qos::SENSOR_DATA);
+    let feeder = Feeder::start(&mut rig.peer, "", Scene::crossing());
+    rig.peer.spin();
     let t0 = Instant::now();
     assert!(
         cmds.wait_since(t0, |c| count_nonzero(c) >= 2).await,
@@ -246,7 +233,7 @@ async fn nan_and_undecodable_inputs_stop_the_robot_without_killing_the_node() {
         "diagnostics do not mention the undecodable message: {:?}",
         diags.since(bad_at).last()
     );
-    assert!(nav.is_running());
+    assert!(rig.nav.is_running());
     let resumed = Instant::now();
     feeder.set(Some(Scene::crossing()));
     assert!(
@@ -254,20 +241,19 @@ async fn nan_and_undecodable_inputs_stop_the_robot_without_killing_the_node() {
         "no resume"
     );
     drop(feeder);
-    nav.shutdown().await;
-    peer.shutdown().await;
-    drop(nav_ctx);
+    rig.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn stamped_cmd_vel_carries_the_base_frame_and_the_decision_time() {
     const DOMAIN: u16 = 103;
-    let nav_ctx = DdsConfig::loopback(DOMAIN).context().expect("ctx");
-    let nav = start_nav(&nav_ctx, &fast(&[("enable_stamped_cmd_vel", b(true))]));
-    let mut peer = Peer::new(DOMAIN);
-    let cmds = Collected::start(peer.subscription::<TwistStamped>("/cmd_vel", &qos::COMMAND));
-    let feeder = Feeder::start(&mut peer, "", Scene::crossing());
-    peer.spin();
+    let mut rig = Rig::start(DOMAIN, &fast(&[("enable_stamped_cmd_vel", b(true))]));
+    let cmds = Collected::start(
+        rig.peer
+            .subscription::<TwistStamped>("/cmd_vel", &qos::COMMAND),
+    );
+    let feeder = Feeder::start(&mut rig.peer, "", Scene::crossing());
+    rig.peer.spin();
     let t0 = Instant::now();
     assert!(
         cmds.wait_since(t0, |c| c.iter().filter(|(_, t)| !is_zero(&t.twist)).count()
@@ -282,9 +268,7 @@ async fn stamped_cmd_vel_carries_the_base_frame_and_the_decision_time() {
         assert!((-0.1..10.0).contains(&age), "stamp {age} s old");
     }
     drop(feeder);
-    nav.shutdown().await;
-    peer.shutdown().await;
-    drop(nav_ctx);
+    rig.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -307,24 +291,20 @@ async fn a_model_file_drives_the_node_and_its_attention_reaches_the_markers() {
     let meta = ModelMetadata::new(&net, Preset::Paper, ScenarioKind::Circle, 2);
     model.save(&path, &meta).expect("save");
 
-    let nav_ctx = DdsConfig::loopback(DOMAIN).context().expect("ctx");
     let mut overrides = fast(&[]);
     overrides.retain(|(n, _)| *n != "policy");
     overrides.push(("policy", s("learned")));
     overrides.push(("model_path", s(path.to_str().expect("utf-8 path"))));
-    let nav = start_nav(&nav_ctx, &overrides);
-    let mut peer = Peer::new(DOMAIN);
-    let cmds = Collected::start(peer.subscription::<Twist>("/cmd_vel", &qos::COMMAND));
-    let markers =
-        Collected::start(peer.subscription::<MarkerArray>("/camrl_nav/markers", &qos::RELIABLE));
-    let diags =
-        Collected::start(peer.subscription::<DiagnosticArray>("/diagnostics", &qos::RELIABLE));
+    let mut rig = Rig::start(DOMAIN, &overrides);
+    let cmds = rig.cmd_vel();
+    let markers = rig.markers("/camrl_nav/markers");
+    let diags = rig.diagnostics();
     let scene = Scene {
         humans: vec![(2.0, 3.0), (-1.0, 2.0)],
         ..Scene::crossing()
     };
-    let feeder = Feeder::start(&mut peer, "", scene);
-    peer.spin();
+    let feeder = Feeder::start(&mut rig.peer, "", scene);
+    rig.peer.spin();
     let t0 = Instant::now();
     // Random weights may choose the stop action: any fresh command counts.
     assert!(
@@ -354,23 +334,21 @@ async fn a_model_file_drives_the_node_and_its_attention_reaches_the_markers() {
     });
     assert_eq!(policy.as_deref(), Some("cam_rl"));
     drop(feeder);
-    nav.shutdown().await;
-    peer.shutdown().await;
-    drop(nav_ctx);
+    rig.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn people_msgs_input_drives_the_node() {
     const DOMAIN: u16 = 105;
-    let nav_ctx = DdsConfig::loopback(DOMAIN).context().expect("ctx");
-    let nav = start_nav(&nav_ctx, &fast(&[("input_format", s("people"))]));
-    assert_eq!(nav.setup().topics.humans.as_str(), "/people");
-    let mut peer = Peer::new(DOMAIN);
-    let cmds = Collected::start(peer.subscription::<Twist>("/cmd_vel", &qos::COMMAND));
-    let people = peer.publisher::<People>("/people", &qos::SENSOR_DATA);
-    let odom = peer.publisher::<Odometry>("/odom", &qos::SENSOR_DATA);
-    let gl = peer.publisher::<PoseStamped>("/goal_pose", &qos::RELIABLE);
-    peer.spin();
+    let mut rig = Rig::start(DOMAIN, &fast(&[("input_format", s("people"))]));
+    assert_eq!(rig.nav.setup().topics.humans.as_str(), "/people");
+    let cmds = rig.cmd_vel();
+    let people = rig.peer.publisher::<People>("/people", &qos::SENSOR_DATA);
+    let odom = rig.peer.publisher::<Odometry>("/odom", &qos::SENSOR_DATA);
+    let gl = rig
+        .peer
+        .publisher::<PoseStamped>("/goal_pose", &qos::RELIABLE);
+    rig.peer.spin();
     let t0 = Instant::now();
     let feed = tokio::spawn(async move {
         loop {
@@ -396,9 +374,7 @@ async fn people_msgs_input_drives_the_node() {
         "no commands from people"
     );
     feed.abort();
-    nav.shutdown().await;
-    peer.shutdown().await;
-    drop(nav_ctx);
+    rig.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -426,15 +402,11 @@ async fn namespace_and_remapping_move_every_topic() {
     assert_eq!(t.markers.as_str(), "/robot1/camrl_nav/markers");
     assert_eq!(t.diagnostics.as_str(), "/diagnostics");
     assert_eq!(t.clock.as_str(), "/clock");
-    let nav_ctx = DdsConfig::loopback(DOMAIN).context().expect("ctx");
-    let nav = NavNode::start(&nav_ctx, setup).expect("start");
-    let mut peer = Peer::new(DOMAIN);
-    let cmds = Collected::start(peer.subscription::<Twist>("/base/cmd", &qos::COMMAND));
-    let markers = Collected::start(
-        peer.subscription::<MarkerArray>("/robot1/camrl_nav/markers", &qos::RELIABLE),
-    );
-    let feeder = Feeder::start(&mut peer, "/robot1", Scene::crossing());
-    peer.spin();
+    let mut rig = Rig::with_setup(DOMAIN, setup);
+    let cmds = Collected::start(rig.peer.subscription::<Twist>("/base/cmd", &qos::COMMAND));
+    let markers = rig.markers("/robot1/camrl_nav/markers");
+    let feeder = Feeder::start(&mut rig.peer, "/robot1", Scene::crossing());
+    rig.peer.spin();
     let t0 = Instant::now();
     assert!(
         cmds.wait_since(t0, |c| count_nonzero(c) >= 2).await,
@@ -445,17 +417,14 @@ async fn namespace_and_remapping_move_every_topic() {
         "no markers in /robot1"
     );
     drop(feeder);
-    nav.shutdown().await;
-    peer.shutdown().await;
-    drop(nav_ctx);
+    rig.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn lockstep_decides_exactly_once_per_stamped_pair() {
     const DOMAIN: u16 = 107;
-    let nav_ctx = DdsConfig::loopback(DOMAIN).context().expect("ctx");
-    let nav = start_nav(
-        &nav_ctx,
+    let mut rig = Rig::start(
+        DOMAIN,
         &[
             ("policy", s("orca")),
             ("tick_on_input", b(true)),
@@ -463,12 +432,15 @@ async fn lockstep_decides_exactly_once_per_stamped_pair() {
             ("goal_timeout", d(f64::INFINITY)),
         ],
     );
-    let mut peer = Peer::new(DOMAIN);
-    let cmd_sub = peer.subscription::<Twist>("/cmd_vel", &qos::COMMAND);
-    let odom = peer.publisher::<Odometry>("/odom", &qos::SENSOR_DATA);
-    let hum = peer.publisher::<TrackedHumanArray>("/humans", &qos::SENSOR_DATA);
-    let gl = peer.publisher::<PoseStamped>("/goal_pose", &qos::RELIABLE);
-    peer.spin();
+    let cmd_sub = rig.peer.subscription::<Twist>("/cmd_vel", &qos::COMMAND);
+    let odom = rig.peer.publisher::<Odometry>("/odom", &qos::SENSOR_DATA);
+    let hum = rig
+        .peer
+        .publisher::<TrackedHumanArray>("/humans", &qos::SENSOR_DATA);
+    let gl = rig
+        .peer
+        .publisher::<PoseStamped>("/goal_pose", &qos::RELIABLE);
+    rig.peer.spin();
     let scene = Scene::crossing();
     let stamp = |k: i64| Time::from_nanos(k * 250_000_000);
     // Discovery: repeat step 0 until its command comes back (DESIGN §7 (6)).
@@ -510,7 +482,5 @@ async fn lockstep_decides_exactly_once_per_stamped_pair() {
         "an extra command arrived"
     );
     assert!(y > 1.0, "the robot did not advance: y = {y}");
-    nav.shutdown().await;
-    peer.shutdown().await;
-    drop(nav_ctx);
+    rig.stop().await;
 }

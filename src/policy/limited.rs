@@ -64,25 +64,11 @@ mod tests {
     use crate::sim::{AgentState, OrcaParams, OrcaRobot};
 
     fn robot(velocity: Vec2) -> AgentState {
-        AgentState {
-            position: Vec2::zeros(),
-            velocity,
-            radius: 0.3,
-            goal: Vec2::new(0.0, 10.0),
-            v_pref: 1.0,
-            heading: 0.0,
-        }
+        crate::testutil::agent((0.0, 0.0), (velocity.x, velocity.y), (0.0, 10.0))
     }
 
     fn act(p: &mut impl RobotPolicy, robot: &AgentState) -> Vec2 {
-        let obs = Observation {
-            robot,
-            humans: &[],
-            time: 0.0,
-            time_step: 0.25,
-            next_humans: None,
-        };
-        p.act(&obs).unwrap()
+        p.act(&crate::testutil::observation(robot, &[])).unwrap()
     }
 
     #[test]

@@ -179,8 +179,8 @@ mod tests {
 
     #[test]
     fn policies_of_one_loaded_file_are_copies_that_decide_alike() {
-        use crate::geometry::vec2;
-        use crate::sim::{AgentState, ObservableState, Observation, RobotPolicy};
+        use crate::sim::RobotPolicy;
+        use crate::testutil::{agent, human, observation};
         let dir = tempfile::tempdir().unwrap();
         let cfg = NetConfig::default();
         let model = ValueModel::new(&cfg, 7).unwrap();
@@ -190,26 +190,9 @@ mod tests {
         let loaded = PolicyModel::load(&path).unwrap();
         assert_eq!(loaded.architecture(), meta.architecture);
         assert_eq!(loaded.path(), path);
-        let robot = AgentState {
-            position: vec2(0.0, -4.0),
-            velocity: vec2(0.0, 0.5),
-            radius: 0.3,
-            goal: vec2(0.0, 4.0),
-            v_pref: 1.0,
-            heading: 0.0,
-        };
-        let humans = [ObservableState {
-            position: vec2(0.5, -1.0),
-            velocity: vec2(0.0, -0.5),
-            radius: 0.3,
-        }];
-        let obs = Observation {
-            robot: &robot,
-            humans: &humans,
-            time: 0.0,
-            time_step: 0.25,
-            next_humans: None,
-        };
+        let robot = agent((0.0, -4.0), (0.0, 0.5), (0.0, 4.0));
+        let humans = [human((0.5, -1.0), (0.0, -0.5))];
+        let obs = observation(&robot, &humans);
         let decide = |mut p: LookaheadPolicy| {
             let v = p.act(&obs).unwrap();
             (v, p.last_values().to_vec())

@@ -471,26 +471,7 @@ mod tests {
     use super::*;
     use crate::policy::actions::Action;
 
-    fn robot(goal: (f64, f64)) -> AgentState {
-        AgentState {
-            position: Vec2::zeros(),
-            velocity: Vec2::zeros(),
-            radius: 0.3,
-            goal: Vec2::new(goal.0, goal.1),
-            v_pref: 1.0,
-            heading: 0.0,
-        }
-    }
-
-    fn obs<'a>(robot: &'a AgentState, humans: &'a [ObservableState]) -> Observation<'a> {
-        Observation {
-            robot,
-            humans,
-            time: 0.0,
-            time_step: 0.25,
-            next_humans: None,
-        }
-    }
+    use crate::testutil::{observation as obs, robot_to as robot};
 
     #[test]
     fn reaching_the_goal_is_rewarded() {

@@ -452,14 +452,7 @@ mod tests {
         // straight at full speed meets them; the oracle must wait or swerve, and still succeed.
         use crate::sim::{AgentState, Human, HumanPolicyKind};
         let cfg = SimConfig::preset(Preset::Paper);
-        let robot = AgentState {
-            position: Vec2::new(0.0, -4.0),
-            velocity: Vec2::zeros(),
-            radius: 0.3,
-            goal: Vec2::new(0.0, 4.0),
-            v_pref: 1.0,
-            heading: 0.0,
-        };
+        let robot = crate::testutil::agent((0.0, -4.0), (0.0, 0.0), (0.0, 4.0));
         let humans = (0..5)
             .map(|i| Human {
                 state: AgentState {

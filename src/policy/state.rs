@@ -366,26 +366,8 @@ impl BatchBuilder {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::Vec2;
 
-    fn robot_at(p: (f64, f64), v: (f64, f64), goal: (f64, f64)) -> AgentState {
-        AgentState {
-            position: Vec2::new(p.0, p.1),
-            velocity: Vec2::new(v.0, v.1),
-            radius: 0.3,
-            goal: Vec2::new(goal.0, goal.1),
-            v_pref: 1.0,
-            heading: 0.0,
-        }
-    }
-
-    fn human(p: (f64, f64), v: (f64, f64), r: f64) -> ObservableState {
-        ObservableState {
-            position: Vec2::new(p.0, p.1),
-            velocity: Vec2::new(v.0, v.1),
-            radius: r,
-        }
-    }
+    use crate::testutil::{agent as robot_at, human_with_radius as human};
 
     fn close(a: &[f32], b: &[f32]) {
         assert_eq!(a.len(), b.len());

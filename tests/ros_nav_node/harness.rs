@@ -8,11 +8,13 @@ use std::time::{Duration, Instant};
 use camrl::nodes::nav::{NavNode, NavNodeSetup};
 use camrl::ros::msgs::builtin_interfaces::Time;
 use camrl::ros::msgs::camrl_msgs::{TrackedHuman, TrackedHumanArray};
+use camrl::ros::msgs::diagnostic_msgs::DiagnosticArray;
 use camrl::ros::msgs::geometry_msgs::{
     Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3,
 };
 use camrl::ros::msgs::nav_msgs::Odometry;
 use camrl::ros::msgs::std_msgs::Header;
+use camrl::ros::msgs::visualization_msgs::MarkerArray;
 use camrl::ros::{
     create_publisher, create_subscription, new_node, qos, DdsConfig, NodeIdentity, ParamValue,
     RosMessage, TopicName,
@@ -295,9 +297,67 @@ pub(crate) fn count_nonzero(items: &[(Instant, Twist)]) -> usize {
 }
 
 /// An in-process `camrl_nav` in `/` with `overrides` on its own participant.
-pub(crate) fn start_nav(ctx: &Context, overrides: &[(&str, ParamValue)]) -> NavNode {
+fn start_nav(ctx: &Context, overrides: &[(&str, ParamValue)]) -> NavNode {
     let setup = NavNodeSetup::with_overrides("/", "camrl_nav", overrides).expect("setup");
     NavNode::start(ctx, setup).expect("start nav")
+}
+
+/// One in-process test of the node: the node on its own loopback participant and the test's
+/// [`Peer`] on the same domain — the set-up every in-process test starts with.
+/// [`Rig::stop`] shuts them down in order (node, peer, then the node's context).
+pub(crate) struct Rig {
+    pub nav: NavNode,
+    pub peer: Peer,
+    ctx: Context,
+}
+
+impl Rig {
+    /// `camrl_nav` in `/` with `overrides` on `domain`, and the peer.
+    pub(crate) fn start(domain: u16, overrides: &[(&str, ParamValue)]) -> Self {
+        let ctx = DdsConfig::loopback(domain).context().expect("ctx");
+        let nav = start_nav(&ctx, overrides);
+        Rig {
+            nav,
+            peer: Peer::new(domain),
+            ctx,
+        }
+    }
+
+    /// The node of `setup` on `domain`, and the peer.
+    pub(crate) fn with_setup(domain: u16, setup: NavNodeSetup) -> Self {
+        let ctx = DdsConfig::loopback(domain).context().expect("ctx");
+        let nav = NavNode::start(&ctx, setup).expect("start");
+        Rig {
+            nav,
+            peer: Peer::new(domain),
+            ctx,
+        }
+    }
+
+    /// Collects `/cmd_vel` as `Twist`.
+    pub(crate) fn cmd_vel(&mut self) -> Collected<Twist> {
+        Collected::start(self.peer.subscription::<Twist>("/cmd_vel", &qos::COMMAND))
+    }
+
+    /// Collects `/diagnostics`.
+    pub(crate) fn diagnostics(&mut self) -> Collected<DiagnosticArray> {
+        Collected::start(
+            self.peer
+                .subscription::<DiagnosticArray>("/diagnostics", &qos::RELIABLE),
+        )
+    }
+
+    /// Collects the markers on `topic`.
+    pub(crate) fn markers(&mut self, topic: &str) -> Collected<MarkerArray> {
+        Collected::start(self.peer.subscription::<MarkerArray>(topic, &qos::RELIABLE))
+    }
+
+    /// Shuts the node, then the peer down, and drops the node's context last.
+    pub(crate) async fn stop(self) {
+        self.nav.shutdown().await;
+        self.peer.shutdown().await;
+        drop(self.ctx);
+    }
 }
 
 /// Fast timings for the watchdog tests: decide every 0.1 s, stale after 0.3 s.

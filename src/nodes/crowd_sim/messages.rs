@@ -236,15 +236,12 @@ mod tests {
     use crate::ros::msgs::geometry_msgs::Vector3;
     use crate::ros::secs_from_time;
     use crate::sim::Outcome;
+    use crate::testutil::agent;
 
     fn robot() -> AgentState {
         AgentState {
-            position: vec2(0.25, -7.5),
-            velocity: vec2(0.1, 0.7),
-            radius: 0.3,
-            goal: vec2(0.0, 8.0),
-            v_pref: 1.0,
             heading: 1.4,
+            ..agent((0.25, -7.5), (0.1, 0.7), (0.0, 8.0))
         }
     }
 
@@ -330,12 +327,8 @@ mod tests {
 
     fn facing_robot() -> AgentState {
         AgentState {
-            position: vec2(1.0, -2.0),
-            velocity: vec2(0.0, 0.8),
-            radius: 0.3,
-            goal: vec2(0.0, 8.0),
-            v_pref: 1.0,
             heading: std::f64::consts::FRAC_PI_2,
+            ..agent((1.0, -2.0), (0.0, 0.8), (0.0, 8.0))
         }
     }
 

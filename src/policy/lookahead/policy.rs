@@ -266,7 +266,7 @@ mod tests {
     use crate::policy::nets::cam_rl::{CamRl, CamRlConfig};
     use crate::policy::nets::StateBatch;
     use crate::sim::RewardKind;
-    use crate::sim::{AgentState, ObservableState, RewardConfig};
+    use crate::sim::{AgentState, RewardConfig};
     use tch::{nn::VarStore, Device};
     use tch::{Kind, Tensor};
 
@@ -287,34 +287,7 @@ mod tests {
         }
     }
 
-    fn robot(goal: (f64, f64)) -> AgentState {
-        AgentState {
-            position: Vec2::zeros(),
-            velocity: Vec2::zeros(),
-            radius: 0.3,
-            goal: Vec2::new(goal.0, goal.1),
-            v_pref: 1.0,
-            heading: 0.0,
-        }
-    }
-
-    fn human(p: (f64, f64), v: (f64, f64)) -> ObservableState {
-        ObservableState {
-            position: Vec2::new(p.0, p.1),
-            velocity: Vec2::new(v.0, v.1),
-            radius: 0.3,
-        }
-    }
-
-    fn obs<'a>(robot: &'a AgentState, humans: &'a [ObservableState]) -> Observation<'a> {
-        Observation {
-            robot,
-            humans,
-            time: 0.0,
-            time_step: 0.25,
-            next_humans: None,
-        }
-    }
+    use crate::testutil::{human, observation as obs, robot_to as robot};
 
     fn policy(net: impl ValueNet + 'static, config: &LookaheadConfig) -> LookaheadPolicy {
         LookaheadPolicy::new(Box::new(net), config).unwrap()
