@@ -16,7 +16,7 @@ pub use compare::{
 };
 pub use plot::{plot_curves, plot_trajectory, Panel, Series};
 pub use report::{metrics_table, EvalReport};
-pub use runner::{evaluate, EvalSpec, PolicyFactory};
+pub use runner::{evaluate, parse_phase, EvalSpec, PolicyFactory};
 pub use wilcoxon::{
     normal_cdf, wilcoxon, wilcoxon_differences, Alternative, PValueMethod, WilcoxonError,
     WilcoxonMethod, WilcoxonOptions, WilcoxonResult,

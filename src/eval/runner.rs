@@ -33,6 +33,19 @@ pub struct EvalSpec {
     pub cases: usize,
 }
 
+/// The case set of its name: `test` (seeds 1000 + i), `val` (seeds i) or `train` (seeds
+/// 2000 + i), as the CLI's `--phase` and the simulator node's `phase` parameter spell it.
+pub fn parse_phase(s: &str) -> Result<Phase, String> {
+    match s {
+        "test" => Ok(Phase::Test),
+        "val" => Ok(Phase::Val),
+        "train" => Ok(Phase::Train),
+        other => Err(format!(
+            "unknown case set `{other}` (expected test, val or train)"
+        )),
+    }
+}
+
 /// Builds one policy per worker thread.
 pub type PolicyFactory<'a> = dyn Fn() -> Result<Box<dyn RobotPolicy>, EvalError> + Sync + 'a;
 

@@ -1,10 +1,14 @@
 //! Arguments shared by several subcommands, and building a policy by name.
 
 use anyhow::{bail, Context, Result};
+use camrl::eval::parse_phase;
 use camrl::nav::NavConfig;
 use camrl::policy::nets::NetKind;
 use camrl::policy::{HumanPrediction, Limited, Oracle, OracleConfig, PolicyModel, VelocityLimits};
-use camrl::sim::{OrcaParams, OrcaRobot, Preset, RobotPolicy, ScenarioKind, SimConfig};
+use camrl::sim::{
+    case_seed, scenario, OrcaParams, OrcaRobot, Phase, Preset, RobotPolicy, ScenarioKind,
+    SimConfig, World,
+};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -31,6 +35,67 @@ impl WorldArgs {
         let mut cfg = SimConfig::preset(self.preset);
         cfg.robot_visible = self.visible;
         cfg
+    }
+}
+
+/// Which one case: a case index of a case set, or a seed.
+#[derive(Args, Debug, Clone)]
+pub struct CaseArgs {
+    /// Scenario seed (overrides `--case`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Case index within `--phase` (seed 1000 + i for test cases).
+    #[arg(long, default_value_t = 0)]
+    pub case: usize,
+    /// Case set of `--case`.
+    #[arg(long, default_value = "test", value_parser = parse_phase)]
+    pub phase: Phase,
+}
+
+impl CaseArgs {
+    /// The scenario seed of the case.
+    pub fn seed(&self) -> u64 {
+        self.seed
+            .unwrap_or_else(|| case_seed(self.phase, self.case))
+    }
+}
+
+/// One episode: where, which policy, which case (`camrl sim`, `camrl record-sim`).
+#[derive(Args, Debug, Clone)]
+pub struct EpisodeArgs {
+    #[command(flatten)]
+    pub world: WorldArgs,
+    #[command(flatten)]
+    pub policy: PolicyArgs,
+    #[command(flatten)]
+    pub case: CaseArgs,
+}
+
+/// An episode ready to run: its simulator configuration, seed, world and policy.
+pub struct Episode {
+    /// The simulator configuration.
+    pub cfg: SimConfig,
+    /// The scenario seed.
+    pub seed: u64,
+    /// The generated world of the case.
+    pub world: World,
+    /// The robot's policy.
+    pub policy: Box<dyn RobotPolicy>,
+}
+
+impl EpisodeArgs {
+    /// Generates the case's world and builds the policy.
+    pub fn start(&self) -> Result<Episode> {
+        let cfg = self.world.sim_config();
+        let seed = self.case.seed();
+        let world = scenario::generate(self.world.scenario, &cfg, self.world.humans, seed);
+        let policy = self.policy.build(&cfg)?;
+        Ok(Episode {
+            cfg,
+            seed,
+            world,
+            policy,
+        })
     }
 }
 

@@ -2,7 +2,7 @@
 
 use crate::common::{PolicyArgs, WorldArgs};
 use anyhow::{Context, Result};
-use camrl::eval::{evaluate, metrics_table, EvalError, EvalSpec};
+use camrl::eval::{evaluate, metrics_table, parse_phase, EvalError, EvalSpec};
 use camrl::sim::Phase;
 use clap::Args;
 use std::path::PathBuf;
@@ -32,18 +32,6 @@ pub struct EvalArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
-}
-
-/// Parses `test`, `val` or `train`.
-pub fn parse_phase(s: &str) -> Result<Phase, String> {
-    match s {
-        "test" => Ok(Phase::Test),
-        "val" => Ok(Phase::Val),
-        "train" => Ok(Phase::Train),
-        other => Err(format!(
-            "unknown phase `{other}` (expected test, val or train)"
-        )),
-    }
 }
 
 /// Runs `camrl eval`.

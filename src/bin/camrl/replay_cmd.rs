@@ -3,8 +3,7 @@
 //! navigation core with a policy (ORCA or a trained model), with `camrl_nav`'s parameter
 //! files and schedule, summarised as a table.
 
-use crate::common::{architecture_name, PolicyArgs, WorldArgs};
-use crate::eval_cmd::parse_phase;
+use crate::common::{architecture_name, EpisodeArgs, PolicyArgs};
 use anyhow::{bail, Context, Result};
 use camrl::bag::{BagReader, ChunkCompression, ReadOptions, METADATA_FILE};
 use camrl::nav::{Navigator, TickAction};
@@ -15,7 +14,7 @@ use camrl::nodes::nav::{
 };
 use camrl::policy::PolicyModel;
 use camrl::ros::{NameResolver, NodeIdentity, ParamSet, ParamValue};
-use camrl::sim::{case_seed, scenario, Phase, Preset, RobotPolicy, SimConfig};
+use camrl::sim::{Preset, RobotPolicy, SimConfig};
 use clap::Args;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -27,18 +26,7 @@ pub struct RecordSimArgs {
     #[arg(long)]
     out: PathBuf,
     #[command(flatten)]
-    world: WorldArgs,
-    #[command(flatten)]
-    policy: PolicyArgs,
-    /// Scenario seed (overrides `--case`).
-    #[arg(long)]
-    seed: Option<u64>,
-    /// Case index within `--phase` (seed 1000 + i for test cases).
-    #[arg(long, default_value_t = 0)]
-    case: usize,
-    /// Case set of `--case`.
-    #[arg(long, default_value = "test", value_parser = parse_phase)]
-    phase: Phase,
+    episode: EpisodeArgs,
     /// MCAP chunk compression: `none`, `zstd` or `lz4`.
     #[arg(long, default_value = "none", value_parser = parse_compression)]
     compression: ChunkCompression,
@@ -78,34 +66,33 @@ fn remove_bag_dir(dir: &Path) -> Result<()> {
 
 /// Runs `camrl record-sim`.
 pub fn run_record(a: RecordSimArgs) -> Result<()> {
-    let cfg = a.world.sim_config();
-    let seed = a.seed.unwrap_or_else(|| case_seed(a.phase, a.case));
     if a.force && a.out.is_dir() {
         remove_bag_dir(&a.out)?;
     }
-    let mut world = scenario::generate(a.world.scenario, &cfg, a.world.humans, seed);
-    let mut policy = a.policy.build(&cfg)?;
+    let mut ep = a.episode.start()?;
+    let seed = ep.seed;
+    let (w, p) = (&a.episode.world, &a.episode.policy);
     let mut config = RecordConfig::default();
     config.writer.compression = a.compression;
     for (k, v) in [
-        ("camrl.scenario", a.world.scenario.to_string()),
-        ("camrl.preset", a.world.preset.to_string()),
-        ("camrl.robot_visible", a.world.visible.to_string()),
-        ("camrl.safety_space", a.policy.safety_space.to_string()),
+        ("camrl.scenario", w.scenario.to_string()),
+        ("camrl.preset", w.preset.to_string()),
+        ("camrl.robot_visible", w.visible.to_string()),
+        ("camrl.safety_space", p.safety_space.to_string()),
     ] {
         config.custom_data.insert(k.into(), v);
     }
-    if let Some(model) = &a.policy.model {
+    if let Some(model) = &p.model {
         config
             .custom_data
             .insert("camrl.model".into(), model.display().to_string());
     }
     let rec = record_episode(
         &a.out,
-        &mut world,
-        &cfg,
-        policy.as_mut(),
-        a.case,
+        &mut ep.world,
+        &ep.cfg,
+        ep.policy.as_mut(),
+        a.episode.case.case,
         seed,
         &config,
     )

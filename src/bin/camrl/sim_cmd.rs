@@ -1,10 +1,9 @@
 //! `camrl sim`: one episode, its outcome, and optionally a trajectory plot.
 
-use crate::common::{PolicyArgs, WorldArgs};
-use crate::eval_cmd::parse_phase;
+use crate::common::EpisodeArgs;
 use anyhow::Result;
 use camrl::eval::plot_trajectory;
-use camrl::sim::{case_seed, run_episode, scenario, Phase};
+use camrl::sim::run_episode;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -12,18 +11,7 @@ use std::path::PathBuf;
 #[derive(Args, Debug)]
 pub struct SimArgs {
     #[command(flatten)]
-    world: WorldArgs,
-    #[command(flatten)]
-    policy: PolicyArgs,
-    /// Scenario seed (overrides `--case`).
-    #[arg(long)]
-    seed: Option<u64>,
-    /// Case index within `--phase` (seed 1000 + i for test cases).
-    #[arg(long, default_value_t = 0)]
-    case: usize,
-    /// Case set of `--case`.
-    #[arg(long, default_value = "test", value_parser = parse_phase)]
-    phase: Phase,
+    episode: EpisodeArgs,
     /// Write the trajectories to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
@@ -31,15 +19,13 @@ pub struct SimArgs {
 
 /// Runs `camrl sim`.
 pub fn run(a: SimArgs) -> Result<()> {
-    let cfg = a.world.sim_config();
-    let seed = a.seed.unwrap_or_else(|| case_seed(a.phase, a.case));
-    let mut world = scenario::generate(a.world.scenario, &cfg, a.world.humans, seed);
-    let mut policy = a.policy.build(&cfg)?;
+    let mut ep = a.episode.start()?;
+    let seed = ep.seed;
     let (rec, traj) = run_episode(
-        &mut world,
-        &cfg,
-        policy.as_mut(),
-        a.case,
+        &mut ep.world,
+        &ep.cfg,
+        ep.policy.as_mut(),
+        a.episode.case.case,
         seed,
         a.plot.is_some(),
     )?;
@@ -50,9 +36,9 @@ pub fn run(a: SimArgs) -> Result<()> {
     if let (Some(path), Some(traj)) = (a.plot, traj) {
         let title = format!(
             "{} — {} crossing, {} humans, seed {seed}: {} in {:.2} s",
-            a.policy.display_name(),
-            a.world.scenario,
-            a.world.humans,
+            a.episode.policy.display_name(),
+            a.episode.world.scenario,
+            a.episode.world.humans,
             rec.outcome,
             rec.time
         );

@@ -15,6 +15,7 @@
 
 use std::path::PathBuf;
 
+use crate::eval::parse_phase;
 use crate::range::Range;
 use crate::ros::{ParamError, ParamSet, ParamSpec};
 use crate::sim::{Phase, Preset, ScenarioKind, SimConfig};
@@ -141,18 +142,6 @@ fn invalid(name: &'static str, value: &str, reason: impl Into<String>) -> SimPar
         name,
         value: value.to_string(),
         reason: reason.into(),
-    }
-}
-
-/// Parses `test`, `val` or `train`.
-pub fn parse_phase(s: &str) -> Result<Phase, String> {
-    match s {
-        "test" => Ok(Phase::Test),
-        "val" => Ok(Phase::Val),
-        "train" => Ok(Phase::Train),
-        other => Err(format!(
-            "unknown case set `{other}` (expected test, val or train)"
-        )),
     }
 }
 
