@@ -5,10 +5,10 @@
 //! interactions and softmax attention — by imitation of ORCA and then TD learning, and acts by a
 //! one-step lookahead over 16 headings × 5 speeds.
 //!
-//! Layers, each importing only those above it:
+//! Layers, each importing only those to its left (`docs/architecture.md`):
 //!
 //! ```text
-//! geometry → sim → policy → { train, eval } → nav → ros → bag → nodes → bin/
+//! range → geometry → sim → policy → { train, eval } → nav → ros → bag → nodes → bin/
 //! ```
 //!
 //! - [`range`]: value ranges and the one out-of-range error, below every layer.

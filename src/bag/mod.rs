@@ -236,7 +236,4 @@ pub enum BagError {
         /// The time, s.
         time: f64,
     },
-    /// The simulated episode failed.
-    #[error("simulation failed: {0}")]
-    Sim(String),
 }

@@ -18,9 +18,9 @@
 //!    [`TIE_TOLERANCE`] of it counting as equal (NaN scores are skipped; none finite is an
 //!    error).
 //!
-//! [`LookaheadPolicy`] wraps this as a [`RobotPolicy`]: with probability ε it takes a uniformly
+//! [`LookaheadPolicy`] wraps this as a [`RobotPolicy`](crate::sim::RobotPolicy): with probability ε it takes a uniformly
 //! random action instead (then the network is not run, as in CrowdNav), using its own seeded
-//! [`StdRng`]. It keeps the chosen action's index, next joint state and attention.
+//! [`StdRng`](rand::rngs::StdRng). It keeps the chosen action's index, next joint state and attention.
 //!
 //! Performance note: call `tch::set_num_threads(1)` once at start-up (the caller's job): the
 //! batch is small, and libtorch's intra-op threads cost more than they bring at this size.

@@ -9,8 +9,7 @@ use camrl::bag::{BagReader, ChunkCompression, ReadOptions, METADATA_FILE};
 use camrl::nav::{Navigator, TickAction};
 use camrl::nodes::crowd_sim::{record_episode, RecordConfig};
 use camrl::nodes::nav::{
-    build_policy, replay, NavNodeSetup, NavPolicyChoice, ReplayClock, ReplayConfig, ReplaySummary,
-    NAV_PARAMS,
+    build_policy, replay, NavNodeSetup, ReplayClock, ReplayConfig, ReplaySummary, NAV_PARAMS,
 };
 use camrl::policy::PolicyModel;
 use camrl::ros::{NameResolver, NodeIdentity, ParamSet, ParamValue};
@@ -234,10 +233,8 @@ fn replay_policy(
     bag: &BagReader,
     setup: &NavNodeSetup,
 ) -> Result<Box<dyn RobotPolicy>> {
+    // NOTE: main() has set libtorch to one thread, as camrl_nav runs it.
     if a.policy.is_none() && a.model.is_none() && !a.params_files.is_empty() {
-        if setup.config.policy != NavPolicyChoice::Orca {
-            tch::set_num_threads(1);
-        }
         return Ok(build_policy(&setup.config.policy, &setup.config.nav)?);
     }
     let preset = match a.preset {
@@ -260,9 +257,6 @@ fn replay_policy(
         (None, Some(model)) => architecture_name(model.architecture())?,
         (None, None) => "orca".to_string(),
     };
-    if policy_name != "orca" {
-        tch::set_num_threads(1);
-    }
     let policy_args = PolicyArgs {
         policy: policy_name,
         model: a.model.clone(),

@@ -38,7 +38,7 @@ pub use node::{
     SimSetupError, NODE_NAME,
 };
 pub use params::{CrowdSimConfig, SimParamsError, SIM_PARAMS};
-pub use recording::{record_episode, BagRecorder, RecordConfig, RecordSummary};
+pub use recording::{record_episode, BagRecorder, RecordConfig, RecordError, RecordSummary};
 pub use reference::LockstepNavPolicy;
 pub use session::{run_session, write_results};
 pub use topics::SimTopics;

@@ -42,7 +42,7 @@ use crate::ros::msgs::tf2_msgs::TFMessage;
 use crate::ros::qos;
 use crate::sim::{
     run_episode, AgentState, EpisodeRecord, ObservableState, Observation, PolicyError, RobotPolicy,
-    SimConfig, World,
+    SimConfig, SimError, World,
 };
 
 /// How an episode is recorded.
@@ -185,6 +185,18 @@ impl RobotPolicy for Recorder<'_, '_> {
     }
 }
 
+/// Why an episode could not be recorded.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecordError {
+    /// Writing the bag failed.
+    #[error(transparent)]
+    Bag(#[from] BagError),
+    /// The simulated episode failed.
+    #[error("simulation failed: {0}")]
+    Sim(#[from] SimError),
+}
+
 /// Runs `policy` on `world` (case `case`, scenario seed `seed`) until the episode ends and
 /// records it as the bag directory `dir` (see the module docs; `dir` must not exist).
 pub fn record_episode(
@@ -195,7 +207,7 @@ pub fn record_episode(
     case: usize,
     seed: u64,
     config: &RecordConfig,
-) -> Result<RecordSummary, BagError> {
+) -> Result<RecordSummary, RecordError> {
     let mut bag = BagWriter::create(dir.as_ref(), &config.writer)?;
     let t = &config.topics;
     let topics = Handles {
@@ -219,11 +231,12 @@ pub fn record_episode(
     let result = run_episode(world, cfg, &mut recorder, case, seed, false);
     let episode = match result {
         Ok((episode, _)) => episode,
+        // A recording failure surfaces as the policy's error: report the bag's own.
         Err(e) => {
             return Err(recorder
                 .error
                 .take()
-                .unwrap_or(BagError::Sim(e.to_string())))
+                .map_or(RecordError::Sim(e), RecordError::Bag))
         }
     };
     recorder.state(&world.robot, &world.observed_humans(), world.time)?;

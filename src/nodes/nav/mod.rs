@@ -37,6 +37,8 @@ pub use outputs::{
     twist_from_command, twist_stamped_from_command, DiagnosticsReport, MarkerScene,
 };
 pub use params::{
-    params_with, InputFormat, NavNodeConfig, NavParamsError, NavPolicyChoice, NAV_PARAMS,
+    params_with, Apply, InputFormat, NavNodeConfig, NavParam, NavParamsError, NavPolicyChoice,
+    NAV_PARAMS, NAV_TABLE,
 };
 pub use replay::{replay, ReplayClock, ReplayConfig, ReplaySummary, ReplayTick, ReplayTopics};
+pub use schedule::{pair_time, Lockstep, PairInput, TimerSchedule};

@@ -43,7 +43,7 @@ pub enum ModelError {
         /// The file.
         path: PathBuf,
     },
-    /// The `camrl` metadata is not a valid [`ModelMetadata`] or is self-contradictory.
+    /// The `camrl` metadata is not a valid [`ModelMetadata`](crate::policy::ModelMetadata) or is self-contradictory.
     #[error("model file `{}` has invalid `{METADATA_KEY}` metadata: {reason}", path.display())]
     BadMetadata {
         /// The file.
