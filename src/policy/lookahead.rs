@@ -18,9 +18,9 @@
 //!    [`TIE_TOLERANCE`] of it counting as equal (NaN scores are skipped; none finite is an
 //!    error).
 //!
-//! [`LookaheadPolicy`] wraps this as a [`RobotPolicy`]: with probability ε it takes a uniformly
+//! [`LookaheadPolicy`] wraps this as a [`RobotPolicy`](crate::sim::RobotPolicy): with probability ε it takes a uniformly
 //! random action instead (then the network is not run, as in CrowdNav), using its own seeded
-//! [`StdRng`]. It keeps the chosen action's index, next joint state and attention.
+//! [`StdRng`](rand::rngs::StdRng). It keeps the chosen action's index, next joint state and attention.
 //!
 //! Performance note: call `tch::set_num_threads(1)` once at start-up (the caller's job): the
 //! batch is small, and libtorch's intra-op threads cost more than they bring at this size.
@@ -30,6 +30,7 @@ use super::nets::ValueNet;
 use super::state::{BatchBuilder, JointState, StateError};
 use super::value_bound::ValueBound;
 use crate::geometry::{heading_of, limit_velocity, swept_min_distance, Vec2};
+use crate::range::{Range, RangeError};
 use crate::sim::{
     is_collision, step_reward, AgentState, ObservableState, Observation, PolicyError, Preset,
     RewardConfig, SimConfig,
@@ -90,19 +91,9 @@ pub struct VelocityLimits {
 impl VelocityLimits {
     /// Checks both limits are finite and positive.
     pub fn validate(&self) -> Result<(), LookaheadConfigError> {
-        for (name, value) in [
-            ("robot_limits.max_speed", self.max_speed),
-            ("robot_limits.max_accel", self.max_accel),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(LookaheadConfigError::OutOfRange {
-                    name,
-                    value,
-                    min: 0.0,
-                    max: f64::INFINITY,
-                });
-            }
-        }
+        const POSITIVE: Range = Range::open(0.0, f64::INFINITY);
+        POSITIVE.check("robot_limits.max_speed", self.max_speed)?;
+        POSITIVE.check("robot_limits.max_accel", self.max_accel)?;
         Ok(())
     }
 }
@@ -149,17 +140,8 @@ impl LookaheadConfig {
 #[non_exhaustive]
 pub enum LookaheadConfigError {
     /// A value is out of its valid range.
-    #[error("`{name}` = {value} is out of range [{min}, {max}]")]
-    OutOfRange {
-        /// Field name.
-        name: &'static str,
-        /// Offending value.
-        value: f64,
-        /// Lower bound.
-        min: f64,
-        /// Upper bound.
-        max: f64,
-    },
+    #[error(transparent)]
+    OutOfRange(#[from] RangeError),
     /// The action space is invalid.
     #[error("invalid action space: {0}")]
     Actions(#[from] ActionSpaceError),
@@ -198,16 +180,12 @@ pub struct Lookahead {
 }
 
 impl Lookahead {
+    /// Valid discount factor γ.
+    pub const GAMMA: Range = Range::open_closed(0.0, 1.0);
+
     /// Validates `config` and builds the engine.
     pub fn new(config: &LookaheadConfig) -> Result<Self, LookaheadConfigError> {
-        if !(config.gamma > 0.0 && config.gamma <= 1.0) {
-            return Err(LookaheadConfigError::OutOfRange {
-                name: "gamma",
-                value: config.gamma,
-                min: 0.0,
-                max: 1.0,
-            });
-        }
+        Self::GAMMA.check("gamma", config.gamma)?;
         if let Some(l) = &config.robot_limits {
             l.validate()?;
         }
@@ -516,26 +494,7 @@ mod tests {
     use super::*;
     use crate::policy::actions::Action;
 
-    fn robot(goal: (f64, f64)) -> AgentState {
-        AgentState {
-            position: Vec2::zeros(),
-            velocity: Vec2::zeros(),
-            radius: 0.3,
-            goal: Vec2::new(goal.0, goal.1),
-            v_pref: 1.0,
-            heading: 0.0,
-        }
-    }
-
-    fn obs<'a>(robot: &'a AgentState, humans: &'a [ObservableState]) -> Observation<'a> {
-        Observation {
-            robot,
-            humans,
-            time: 0.0,
-            time_step: 0.25,
-            next_humans: None,
-        }
-    }
+    use crate::testutil::{observation as obs, robot_to as robot};
 
     #[test]
     fn reaching_the_goal_is_rewarded() {
@@ -568,12 +527,11 @@ mod tests {
         .unwrap_err();
         assert_eq!(
             err,
-            LookaheadConfigError::OutOfRange {
+            LookaheadConfigError::OutOfRange(RangeError {
                 name: "gamma",
                 value: 0.0,
-                min: 0.0,
-                max: 1.0
-            }
+                range: Range::open_closed(0.0, 1.0)
+            })
         );
     }
 

@@ -4,9 +4,9 @@
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use camrl::nodes::nav::NAV_PARAMS;
 use camrl::ros::msgs::geometry_msgs::Twist;
 use camrl::ros::msgs::visualization_msgs::MarkerArray;
-use camrl::ros::nav_params::NAV_PARAMS;
 use camrl::ros::{markdown_table, qos, ParamSet};
 
 use super::harness::{count_nonzero, root, speed, Collected, Feeder, Peer, Scene, WAIT};
@@ -31,7 +31,7 @@ fn bad_parameters_exit_with_status_2_and_name_the_parameter() {
     let (code, _, err) = run_bin(&["--ros-args", "-p", "max_speed:=-1"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(
-        err.contains("max_speed") && err.contains("[0.01, 10]"),
+        err.contains("max_speed") && err.contains("(0, 10]"),
         "{err}"
     );
     let (code, _, err) = run_bin(&["--ros-args", "-p", "input_format:=lidar"]);

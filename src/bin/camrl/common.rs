@@ -1,9 +1,14 @@
 //! Arguments shared by several subcommands, and building a policy by name.
 
 use anyhow::{bail, Context, Result};
+use camrl::eval::parse_phase;
 use camrl::nav::NavConfig;
-use camrl::policy::{load_policy, HumanPrediction, Limited, Oracle, OracleConfig, VelocityLimits};
-use camrl::sim::{OrcaParams, OrcaRobot, Preset, RobotPolicy, ScenarioKind, SimConfig};
+use camrl::policy::nets::NetKind;
+use camrl::policy::{HumanPrediction, Limited, Oracle, OracleConfig, PolicyModel, VelocityLimits};
+use camrl::sim::{
+    case_seed, scenario, OrcaParams, OrcaRobot, Phase, Preset, RobotPolicy, ScenarioKind,
+    SimConfig, World,
+};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -30,6 +35,67 @@ impl WorldArgs {
         let mut cfg = SimConfig::preset(self.preset);
         cfg.robot_visible = self.visible;
         cfg
+    }
+}
+
+/// Which one case: a case index of a case set, or a seed.
+#[derive(Args, Debug, Clone)]
+pub struct CaseArgs {
+    /// Scenario seed (overrides `--case`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Case index within `--phase` (seed 1000 + i for test cases).
+    #[arg(long, default_value_t = 0)]
+    pub case: usize,
+    /// Case set of `--case`.
+    #[arg(long, default_value = "test", value_parser = parse_phase)]
+    pub phase: Phase,
+}
+
+impl CaseArgs {
+    /// The scenario seed of the case.
+    pub fn seed(&self) -> u64 {
+        self.seed
+            .unwrap_or_else(|| case_seed(self.phase, self.case))
+    }
+}
+
+/// One episode: where, which policy, which case (`camrl sim`, `camrl record-sim`).
+#[derive(Args, Debug, Clone)]
+pub struct EpisodeArgs {
+    #[command(flatten)]
+    pub world: WorldArgs,
+    #[command(flatten)]
+    pub policy: PolicyArgs,
+    #[command(flatten)]
+    pub case: CaseArgs,
+}
+
+/// An episode ready to run: its simulator configuration, seed, world and policy.
+pub struct Episode {
+    /// The simulator configuration.
+    pub cfg: SimConfig,
+    /// The scenario seed.
+    pub seed: u64,
+    /// The generated world of the case.
+    pub world: World,
+    /// The robot's policy.
+    pub policy: Box<dyn RobotPolicy>,
+}
+
+impl EpisodeArgs {
+    /// Generates the case's world and builds the policy.
+    pub fn start(&self) -> Result<Episode> {
+        let cfg = self.world.sim_config();
+        let seed = self.case.seed();
+        let world = scenario::generate(self.world.scenario, &cfg, self.world.humans, seed);
+        let policy = self.policy.build(&cfg)?;
+        Ok(Episode {
+            cfg,
+            seed,
+            world,
+            policy,
+        })
     }
 }
 
@@ -70,10 +136,20 @@ pub struct PolicyArgs {
 }
 
 impl PolicyArgs {
-    /// Builds one instance of the policy (call once per worker thread).
-    /// With `--nav-params` a learned policy's lookahead also gets the node's limits (as
-    /// `camrl_nav` builds it), and every policy's commands go through the navigator's limiter.
-    pub fn build(&self, cfg: &SimConfig) -> Result<Box<dyn RobotPolicy>> {
+    /// Reads what the policy needs from disk, once: the model file of a learned policy and
+    /// the node parameter file of `--nav-params`; [`PreparedPolicy::build`] then makes
+    /// instances (one per worker thread) without reading them again.
+    pub fn prepare(&self, cfg: &SimConfig) -> Result<PreparedPolicy> {
+        self.prepare_with(cfg, None)
+    }
+
+    /// [`PolicyArgs::prepare`] with the model file already read (`camrl replay` reads it to
+    /// learn the policy's name).
+    pub fn prepare_with(
+        &self,
+        cfg: &SimConfig,
+        loaded: Option<PolicyModel>,
+    ) -> Result<PreparedPolicy> {
         let limits = match &self.nav_params {
             None => None,
             Some(path) => {
@@ -84,50 +160,18 @@ impl PolicyArgs {
                 })
             }
         };
-        let policy = self.build_raw(cfg, limits)?;
-        match (limits, &self.nav_params) {
-            (Some(limits), Some(path)) => Ok(Box::new(
-                Limited::new(policy, limits)
-                    .with_context(|| format!("the navigator limits of {}", path.display()))?,
-            )),
-            _ => Ok(policy),
-        }
-    }
-
-    fn build_raw(
-        &self,
-        cfg: &SimConfig,
-        limits: Option<VelocityLimits>,
-    ) -> Result<Box<dyn RobotPolicy>> {
-        match self.policy.as_str() {
-            "orca" => {
-                let params = OrcaParams {
-                    safety_space: self.safety_space,
-                    ..cfg.orca
-                };
-                Ok(Box::new(OrcaRobot::new(params)))
-            }
-            "oracle" => Ok(Box::new(Oracle::new(OracleConfig::default()))),
+        let model = match self.policy.as_str() {
+            "orca" | "oracle" => None,
             p if LEARNED_POLICIES.contains(&p) => {
                 let Some(path) = &self.model else {
                     bail!("policy `{}` needs --model FILE (a trained model, e.g. models/cam_rl.safetensors)", self.policy)
                 };
-                let (mut policy, meta) =
-                    load_policy(path).with_context(|| format!("loading {}", path.display()))?;
-                if self.forecast {
-                    policy.set_human_prediction(HumanPrediction::Simulator);
-                }
-                if self.no_value_after_terminal {
-                    policy.set_value_after_terminal(false);
-                }
-                if self.goal_first {
-                    policy.set_goal_first(true);
-                }
-                policy.set_robot_limits(limits)?;
-                let kind = serde_json::to_value(meta.architecture)?
-                    .as_str()
-                    .unwrap_or_default()
-                    .to_string();
+                let model = match loaded {
+                    Some(model) => model,
+                    None => PolicyModel::load(path)
+                        .with_context(|| format!("loading {}", path.display()))?,
+                };
+                let kind = architecture_name(model.architecture())?;
                 if kind != self.policy {
                     bail!(
                         "{} holds a `{kind}` network, not `{}`",
@@ -135,12 +179,23 @@ impl PolicyArgs {
                         self.policy
                     );
                 }
-                Ok(Box::new(policy))
+                Some(model)
             }
             other => {
                 bail!("unknown policy `{other}` (expected orca, oracle, cam_rl, sarl, lstm_rl or cadrl)")
             }
-        }
+        };
+        Ok(PreparedPolicy {
+            args: self.clone(),
+            orca: cfg.orca,
+            limits,
+            model,
+        })
+    }
+
+    /// One instance of the policy, for a caller that needs just one.
+    pub fn build(&self, cfg: &SimConfig) -> Result<Box<dyn RobotPolicy>> {
+        self.prepare(cfg)?.build()
     }
 
     /// The name used in tables and file names (`_forecast` added with `--forecast`,
@@ -157,13 +212,80 @@ impl PolicyArgs {
     }
 }
 
+/// The name of an architecture as the CLI spells it (`cam_rl`, `sarl`, `lstm_rl`, `cadrl`).
+pub fn architecture_name(kind: NetKind) -> Result<String> {
+    Ok(serde_json::to_value(kind)?
+        .as_str()
+        .unwrap_or_default()
+        .to_string())
+}
+
+/// A policy whose files were read ([`PolicyArgs::prepare`]): builds identical instances.
+#[derive(Debug)]
+pub struct PreparedPolicy {
+    args: PolicyArgs,
+    orca: OrcaParams,
+    limits: Option<VelocityLimits>,
+    model: Option<PolicyModel>,
+}
+
+impl PreparedPolicy {
+    /// One instance (call once per worker thread; a learned policy gets its own copy of the
+    /// weights). With `--nav-params` a learned policy's lookahead also gets the node's limits
+    /// (as `camrl_nav` builds it), and every policy's commands go through the navigator's
+    /// limiter.
+    pub fn build(&self) -> Result<Box<dyn RobotPolicy>> {
+        let policy = self.build_raw()?;
+        match (self.limits, &self.args.nav_params) {
+            (Some(limits), Some(path)) => Ok(Box::new(
+                Limited::new(policy, limits)
+                    .with_context(|| format!("the navigator limits of {}", path.display()))?,
+            )),
+            _ => Ok(policy),
+        }
+    }
+
+    fn build_raw(&self) -> Result<Box<dyn RobotPolicy>> {
+        let a = &self.args;
+        match (a.policy.as_str(), &self.model) {
+            ("orca", _) => Ok(Box::new(OrcaRobot::new(OrcaParams {
+                safety_space: a.safety_space,
+                ..self.orca
+            }))),
+            ("oracle", _) => Ok(Box::new(Oracle::new(OracleConfig::default()))),
+            (_, Some(model)) => {
+                let mut policy = model
+                    .policy()
+                    .with_context(|| format!("loading {}", model.path().display()))?;
+                if a.forecast {
+                    policy.set_human_prediction(HumanPrediction::Simulator);
+                }
+                if a.no_value_after_terminal {
+                    policy.set_value_after_terminal(false);
+                }
+                if a.goal_first {
+                    policy.set_goal_first(true);
+                }
+                policy.set_robot_limits(self.limits)?;
+                Ok(Box::new(policy))
+            }
+            (other, None) => bail!("policy `{other}` has no model (prepare it first)"),
+        }
+    }
+
+    /// The name used in tables and file names ([`PolicyArgs::display_name`]).
+    pub fn display_name(&self) -> String {
+        self.args.display_name()
+    }
+}
+
 /// camrl_nav's navigation configuration from a node parameter file, as the node reads it
 /// (defaults < the file's `/**` and `camrl_nav` sections).
 #[cfg(feature = "ros")]
 pub fn nav_config_from_params_file(path: &std::path::Path) -> Result<NavConfig> {
-    use camrl::ros::nav_params::{NavNodeConfig, NAV_PARAMS};
+    use camrl::nodes::nav::{NavNodeConfig, NAV_PARAMS, NODE_NAME};
     use camrl::ros::ParamSet;
-    let fqn = format!("/{}", camrl::ros::nodes::nav_node::NODE_NAME);
+    let fqn = format!("/{NODE_NAME}");
     let set = ParamSet::load(NAV_PARAMS, &fqn, &[path.to_path_buf()], &[])
         .with_context(|| format!("reading {}", path.display()))?;
     let cfg = NavNodeConfig::try_from(&set).with_context(|| format!("{}", path.display()))?;

@@ -2,7 +2,7 @@
 
 use crate::common::{PolicyArgs, WorldArgs};
 use anyhow::{Context, Result};
-use camrl::eval::{evaluate, metrics_table, EvalError, EvalSpec};
+use camrl::eval::{evaluate, metrics_table, parse_phase, EvalError, EvalSpec};
 use camrl::sim::Phase;
 use clap::Args;
 use std::path::PathBuf;
@@ -34,18 +34,6 @@ pub struct EvalArgs {
     quiet: bool,
 }
 
-/// Parses `test`, `val` or `train`.
-pub fn parse_phase(s: &str) -> Result<Phase, String> {
-    match s {
-        "test" => Ok(Phase::Test),
-        "val" => Ok(Phase::Val),
-        "train" => Ok(Phase::Train),
-        other => Err(format!(
-            "unknown phase `{other}` (expected test, val or train)"
-        )),
-    }
-}
-
 /// Runs `camrl eval`.
 pub fn run(a: EvalArgs) -> Result<()> {
     let sim = a.world.sim_config();
@@ -58,11 +46,12 @@ pub fn run(a: EvalArgs) -> Result<()> {
         cases: a.cases,
     };
     let name = a.policy.display_name();
-    // Fail early, on the main thread, with the real error.
-    a.policy.build(&sim)?;
+    // The files are read once; fail early, on the main thread, with the real error.
+    let policy = a.policy.prepare(&sim)?;
+    policy.build()?;
     let factory = || {
-        a.policy
-            .build(&sim)
+        policy
+            .build()
             .map_err(|e| EvalError::Policy(format!("{e:#}")))
     };
     let report = evaluate(&spec, &name, &factory, a.threads, !a.quiet)?;

@@ -5,6 +5,7 @@ use super::{Decision, HumanPrediction, Lookahead, LookaheadConfig, LookaheadConf
 use crate::geometry::Vec2;
 use crate::policy::nets::{NetKind, ValueNet};
 use crate::policy::state::JointState;
+use crate::range::Range;
 use crate::sim::{Observation, PolicyError, RobotPolicy};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -128,14 +129,7 @@ impl LookaheadPolicy {
 
     /// Sets the exploration rate ε (range `[0, 1]`; out of range is rejected).
     pub fn set_epsilon(&mut self, epsilon: f64) -> Result<(), LookaheadConfigError> {
-        if !(0.0..=1.0).contains(&epsilon) {
-            return Err(LookaheadConfigError::OutOfRange {
-                name: "epsilon",
-                value: epsilon,
-                min: 0.0,
-                max: 1.0,
-            });
-        }
+        Range::closed(0.0, 1.0).check("epsilon", epsilon)?;
         self.epsilon = epsilon;
         Ok(())
     }
@@ -272,7 +266,7 @@ mod tests {
     use crate::policy::nets::cam_rl::{CamRl, CamRlConfig};
     use crate::policy::nets::StateBatch;
     use crate::sim::RewardKind;
-    use crate::sim::{AgentState, ObservableState, RewardConfig};
+    use crate::sim::{AgentState, RewardConfig};
     use tch::{nn::VarStore, Device};
     use tch::{Kind, Tensor};
 
@@ -293,34 +287,7 @@ mod tests {
         }
     }
 
-    fn robot(goal: (f64, f64)) -> AgentState {
-        AgentState {
-            position: Vec2::zeros(),
-            velocity: Vec2::zeros(),
-            radius: 0.3,
-            goal: Vec2::new(goal.0, goal.1),
-            v_pref: 1.0,
-            heading: 0.0,
-        }
-    }
-
-    fn human(p: (f64, f64), v: (f64, f64)) -> ObservableState {
-        ObservableState {
-            position: Vec2::new(p.0, p.1),
-            velocity: Vec2::new(v.0, v.1),
-            radius: 0.3,
-        }
-    }
-
-    fn obs<'a>(robot: &'a AgentState, humans: &'a [ObservableState]) -> Observation<'a> {
-        Observation {
-            robot,
-            humans,
-            time: 0.0,
-            time_step: 0.25,
-            next_humans: None,
-        }
-    }
+    use crate::testutil::{human, observation as obs, robot_to as robot};
 
     fn policy(net: impl ValueNet + 'static, config: &LookaheadConfig) -> LookaheadPolicy {
         LookaheadPolicy::new(Box::new(net), config).unwrap()
