@@ -40,17 +40,8 @@ pub use world::{Simulator, StepResult, World};
 #[non_exhaustive]
 pub enum SimError {
     /// A configuration value is out of its valid range.
-    #[error("`{name}` = {value} is out of range [{min}, {max}]")]
-    OutOfRange {
-        /// Field name.
-        name: &'static str,
-        /// Offending value.
-        value: f64,
-        /// Lower bound.
-        min: f64,
-        /// Upper bound.
-        max: f64,
-    },
+    #[error(transparent)]
+    OutOfRange(#[from] crate::range::RangeError),
     /// The robot's action was NaN or infinite.
     #[error("non-finite robot action ({vx}, {vy})")]
     NonFiniteAction {

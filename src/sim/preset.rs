@@ -234,8 +234,14 @@ impl SimConfig {
 
     /// Checks that every number is finite and in range.
     pub fn validate(&self) -> Result<(), super::SimError> {
-        use super::SimError::OutOfRange;
-        let positive = [
+        use crate::range::Range;
+        // finite and > 0 / ≥ 0 (the open upper end keeps ∞ out)
+        let positive = Range::open(0.0, f64::INFINITY);
+        let non_negative = Range {
+            min_open: false,
+            ..positive
+        };
+        for (name, value) in [
             ("time_step", self.time_step),
             ("time_limit", self.time_limit),
             ("circle_radius", self.circle_radius),
@@ -243,71 +249,31 @@ impl SimConfig {
             ("human_radius", self.human_radius),
             ("robot_radius", self.robot_radius),
             ("robot_v_pref", self.robot_v_pref),
-        ];
-        for (name, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(OutOfRange {
-                    name,
-                    value,
-                    min: 0.0,
-                    max: f64::INFINITY,
-                });
-            }
+            ("orca.neighbor_dist", self.orca.neighbor_dist),
+            ("orca.time_horizon", self.orca.time_horizon),
+        ] {
+            positive.check(name, value)?;
         }
-        if !(self.timeout_margin >= 0.0 && self.timeout_margin < self.time_limit) {
-            return Err(OutOfRange {
-                name: "timeout_margin",
-                value: self.timeout_margin,
-                min: 0.0,
-                max: self.time_limit,
-            });
+        for (name, value) in [
+            ("orca.safety_space", self.orca.safety_space),
+            ("orca.radius_padding", self.orca.radius_padding),
+        ] {
+            non_negative.check(name, value)?;
         }
+        Range {
+            max_open: true,
+            ..Range::closed(0.0, self.time_limit)
+        }
+        .check("timeout_margin", self.timeout_margin)?;
         match self.human_v_pref {
-            SpeedDistribution::Fixed(v) if !(v.is_finite() && v > 0.0) => {
-                return Err(OutOfRange {
-                    name: "human_v_pref",
-                    value: v,
-                    min: 0.0,
-                    max: f64::INFINITY,
-                })
-            }
-            SpeedDistribution::Uniform { min, max }
-                if !(min > 0.0 && max >= min && max.is_finite()) =>
-            {
-                return Err(OutOfRange {
-                    name: "human_v_pref.max",
-                    value: max,
-                    min,
-                    max: f64::INFINITY,
-                })
-            }
-            _ => {}
-        }
-        let o = &self.orca;
-        for (name, value) in [
-            ("orca.neighbor_dist", o.neighbor_dist),
-            ("orca.time_horizon", o.time_horizon),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(OutOfRange {
-                    name,
-                    value,
-                    min: 0.0,
-                    max: f64::INFINITY,
-                });
-            }
-        }
-        for (name, value) in [
-            ("orca.safety_space", o.safety_space),
-            ("orca.radius_padding", o.radius_padding),
-        ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(OutOfRange {
-                    name,
-                    value,
-                    min: 0.0,
-                    max: f64::INFINITY,
-                });
+            SpeedDistribution::Fixed(v) => positive.check("human_v_pref", v)?,
+            SpeedDistribution::Uniform { min, max } => {
+                positive.check("human_v_pref.min", min)?;
+                Range {
+                    min_open: false,
+                    ..Range::open(min, f64::INFINITY)
+                }
+                .check("human_v_pref.max", max)?;
             }
         }
         self.social_force.validate()

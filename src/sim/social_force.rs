@@ -134,14 +134,12 @@ impl SocialForceParams {
             ),
         ];
         for (name, value, min, max) in checks {
-            if !(value.is_finite() && value >= min && value <= max) {
-                return Err(SimError::OutOfRange {
-                    name,
-                    value,
-                    min,
-                    max,
-                });
-            }
+            // finite values only: an infinite upper end is open
+            let range = crate::range::Range {
+                max_open: max.is_infinite(),
+                ..crate::range::Range::closed(min, max)
+            };
+            range.check(name, value)?;
         }
         Ok(())
     }

@@ -4,6 +4,7 @@
 use super::explorer::TimeoutTarget;
 use crate::policy::nets::{NetConfig, NetKind};
 use crate::policy::{HumanPrediction, LookaheadConfig, VelocityLimits};
+use crate::range::{Range, RangeError};
 use crate::sim::{Preset, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -295,15 +296,14 @@ pub enum ConfigError {
         reason: String,
     },
     /// A value is out of range.
-    #[error("`{name}` = {value} is out of range ({rule})")]
-    OutOfRange {
-        /// Field.
-        name: &'static str,
-        /// Offending value.
-        value: f64,
-        /// The rule it breaks.
-        rule: &'static str,
-    },
+    #[error(transparent)]
+    OutOfRange(#[from] RangeError),
+    /// `robot_limits` are invalid.
+    #[error("robot_limits: {0}")]
+    RobotLimits(crate::policy::LookaheadConfigError),
+    /// The preset with the `train_sim` overrides does not validate.
+    #[error("train_sim: {0}")]
+    TrainSim(crate::sim::SimError),
     /// Two keys ask for incompatible things.
     #[error("{0}")]
     Conflict(&'static str),
@@ -361,66 +361,38 @@ impl TrainConfig {
 
     /// Checks every value; cross-field rules included.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let check = |name: &'static str, value: f64, ok: bool, rule: &'static str| {
-            if ok {
-                Ok(())
-            } else {
-                Err(ConfigError::OutOfRange { name, value, rule })
-            }
+        let positive = Range::open(0.0, f64::INFINITY);
+        let non_negative = Range {
+            min_open: false,
+            ..positive
         };
-        check(
-            "gamma",
-            self.gamma,
-            self.gamma > 0.0 && self.gamma <= 1.0,
-            "(0, 1]",
-        )?;
-        check(
-            "batch_size",
-            self.batch_size as f64,
-            self.batch_size > 0,
-            "> 0",
-        )?;
-        check(
-            "memory_capacity",
-            self.memory_capacity as f64,
-            self.memory_capacity >= self.batch_size,
-            ">= batch_size",
-        )?;
-        check(
-            "momentum",
-            self.momentum,
-            (0.0..1.0).contains(&self.momentum),
-            "[0, 1)",
-        )?;
-        if let Some(m) = self.max_grad_norm {
-            check("max_grad_norm", m, m.is_finite() && m > 0.0, "> 0")?;
+        let count = |n: usize| n as f64;
+        let at_least_one = Range {
+            max_open: true,
+            ..Range::closed(1.0, f64::INFINITY)
+        };
+        let unit = Range::closed(0.0, 1.0);
+        Range::open_closed(0.0, 1.0).check("gamma", self.gamma)?;
+        at_least_one.check("batch_size", count(self.batch_size))?;
+        Range {
+            max_open: true,
+            ..Range::closed(count(self.batch_size), f64::INFINITY)
         }
-        check(
-            "checkpoint_interval",
-            self.checkpoint_interval as f64,
-            self.checkpoint_interval > 0,
-            "> 0",
-        )?;
+        .check("memory_capacity", count(self.memory_capacity))?;
+        Range {
+            max_open: true,
+            ..unit
+        }
+        .check("momentum", self.momentum)?;
+        if let Some(m) = self.max_grad_norm {
+            positive.check("max_grad_norm", m)?;
+        }
+        at_least_one.check("checkpoint_interval", count(self.checkpoint_interval))?;
         let il = &self.imitation;
-        check(
-            "imitation.learning_rate",
-            il.learning_rate,
-            il.learning_rate > 0.0,
-            "> 0",
-        )?;
-        check(
-            "imitation.safety_space",
-            il.safety_space,
-            il.safety_space >= 0.0,
-            ">= 0",
-        )?;
+        positive.check("imitation.learning_rate", il.learning_rate)?;
+        non_negative.check("imitation.safety_space", il.safety_space)?;
         let rl = &self.rl;
-        check(
-            "rl.learning_rate",
-            rl.learning_rate,
-            rl.learning_rate > 0.0,
-            "> 0",
-        )?;
+        positive.check("rl.learning_rate", rl.learning_rate)?;
         if rl.targets == TargetKind::GreedyBackup
             && (rl.store_timeouts || rl.timeout_penalty.is_some())
         {
@@ -430,70 +402,44 @@ impl TrainConfig {
             ));
         }
         if let Some(p) = rl.timeout_penalty {
-            check("rl.timeout_penalty", p, p.is_finite() && p <= 0.0, "<= 0")?;
+            Range {
+                min_open: true,
+                ..Range::closed(f64::NEG_INFINITY, 0.0)
+            }
+            .check("rl.timeout_penalty", p)?;
             if rl.store_timeouts {
                 return Err(ConfigError::Conflict(
                     "rl.timeout_penalty stores timeouts as terminal; rl.store_timeouts bootstraps them: set one",
                 ));
             }
         }
-        for (name, v) in [
-            ("rl.epsilon_start", rl.epsilon_start),
-            ("rl.epsilon_end", rl.epsilon_end),
-        ] {
-            check(name, v, (0.0..=1.0).contains(&v), "[0, 1]")?;
-        }
-        check(
+        unit.check("rl.epsilon_start", rl.epsilon_start)?;
+        unit.check("rl.epsilon_end", rl.epsilon_end)?;
+        at_least_one.check(
             "rl.target_update_interval",
-            rl.target_update_interval as f64,
-            rl.target_update_interval > 0,
-            "> 0",
+            count(rl.target_update_interval),
         )?;
-        check(
-            "rl.validation_interval",
-            rl.validation_interval as f64,
-            rl.validation_interval > 0,
-            "> 0",
-        )?;
-        check("humans", self.humans as f64, self.humans <= 200, "<= 200")?;
+        at_least_one.check("rl.validation_interval", count(rl.validation_interval))?;
+        Range::closed(0.0, 200.0).check("humans", count(self.humans))?;
         if let Some(t) = self.train_sim.time_limit {
-            check("train_sim.time_limit", t, t.is_finite() && t > 0.0, "> 0")?;
+            positive.check("train_sim.time_limit", t)?;
         }
         if let Some(f) = self.train_sim.social_force_max_speed_factor {
-            check(
-                "train_sim.social_force_max_speed_factor",
-                f,
-                f.is_finite() && f >= 1.0,
-                ">= 1",
-            )?;
+            at_least_one.check("train_sim.social_force_max_speed_factor", f)?;
         }
         if self.imitation.limited_demonstrator && self.robot_limits.is_none() {
-            return Err(ConfigError::OutOfRange {
-                name: "imitation.limited_demonstrator",
-                value: 1.0,
-                rule: "needs robot_limits",
-            });
+            return Err(ConfigError::Conflict(
+                "imitation.limited_demonstrator needs robot_limits",
+            ));
         }
         if let Some(l) = &self.robot_limits {
-            l.validate().map_err(|_| ConfigError::OutOfRange {
-                name: "robot_limits",
-                value: l.max_speed.min(l.max_accel),
-                rule: "max_speed and max_accel finite and > 0",
-            })?;
+            l.validate().map_err(ConfigError::RobotLimits)?;
         }
         self.train_sim_config()
             .validate()
-            .map_err(|_| ConfigError::OutOfRange {
-                name: "train_sim",
-                value: 0.0,
-                rule: "the overridden simulation must validate",
-            })?;
+            .map_err(ConfigError::TrainSim)?;
         if self.net.as_ref().is_some_and(|n| n.kind() != self.model) {
-            return Err(ConfigError::OutOfRange {
-                name: "net",
-                value: 0.0,
-                rule: "net.architecture must equal model",
-            });
+            return Err(ConfigError::Conflict("net.architecture must equal model"));
         }
         Ok(())
     }
@@ -586,7 +532,7 @@ mod tests {
         std::fs::write(&p, "gamma: 1.5\n").unwrap();
         assert!(matches!(
             TrainConfig::from_yaml_file(&p),
-            Err(ConfigError::OutOfRange { name: "gamma", .. })
+            Err(ConfigError::OutOfRange(RangeError { name: "gamma", .. }))
         ));
         assert!(matches!(
             TrainConfig::from_yaml_file(&dir.path().join("missing.yaml")),
