@@ -9,6 +9,7 @@ train_sim:
   time_limit: null
   discomfort_time_scaled: null
   robot_visible: null
+  goal_first: true
   social_force_max_speed_factor: null
 robot_limits:
   max_speed: 1.0
@@ -26,7 +27,8 @@ imitation:
   epochs: 50
   learning_rate: 0.01
   safety_space: 0.15
-  from_model: null
+  from_model: models/imitation/sarl_il.safetensors
+  limited_demonstrator: false
 rl:
   episodes: 10000
   learning_rate: 0.001
@@ -35,9 +37,12 @@ rl:
   epsilon_end: 0.1
   epsilon_decay_episodes: 5000
   target_update_interval: 50
-  validation_interval: 1000
+  validation_interval: 500
   validation_cases: 300
   pipeline: true
   store_timeouts: false
+  timeout_penalty: null
+  targets: td
+  value_bound: true
   lookahead_humans: constant_velocity
   lookahead_value_after_terminal: false
