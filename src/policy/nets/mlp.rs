@@ -245,6 +245,13 @@ pub(crate) mod testutil {
 
     /// Panics unless every variable of `vs` has a gradient with a non-zero entry.
     pub fn assert_all_grads_nonzero(vs: &VarStore) {
+        assert_all_grads_nonzero_except(vs, |_| false);
+    }
+
+    /// As [`assert_all_grads_nonzero`], but the variables `analytic_zero` names must have a
+    /// finite gradient that is zero up to rounding (e.g. the bias of a score that a softmax
+    /// shifts away: its exact gradient is 0, its computed one a few ulps either way).
+    pub fn assert_all_grads_nonzero_except(vs: &VarStore, analytic_zero: impl Fn(&str) -> bool) {
         let mut vars: Vec<_> = vs.variables().into_iter().collect();
         vars.sort_by(|a, b| a.0.cmp(&b.0));
         for (name, var) in vars {
@@ -253,7 +260,14 @@ pub(crate) mod testutil {
             let finite = grad.isfinite().all().int64_value(&[]) == 1;
             assert!(finite, "`{name}` has a non-finite gradient");
             let norm = grad.abs().sum(Kind::Float).double_value(&[]);
-            assert!(norm > 0.0, "`{name}` has an all-zero gradient");
+            if analytic_zero(&name) {
+                assert!(
+                    norm < 1e-4,
+                    "`{name}` should have a zero gradient, has {norm}"
+                );
+            } else {
+                assert!(norm > 0.0, "`{name}` has an all-zero gradient");
+            }
         }
     }
 }

@@ -163,7 +163,7 @@ impl ValueNet for Sarl {
 #[cfg(test)]
 mod tests {
     use super::super::mlp::testutil::{
-        assert_all_grads_nonzero, assert_close, batch, emptied_row, padded, permuted,
+        assert_all_grads_nonzero_except, assert_close, batch, emptied_row, padded, permuted,
     };
     use super::*;
     use tch::{nn::VarStore, Device};
@@ -249,6 +249,7 @@ mod tests {
         // Padding and a state without humans must not poison the gradients with NaN.
         let b = emptied_row(&padded(&batch(6, 5, 10), 2), 0);
         net.forward(&b).sum(Kind::Float).backward();
-        assert_all_grads_nonzero(&vs);
+        // The attention score's last bias shifts every score alike: the softmax cancels it.
+        assert_all_grads_nonzero_except(&vs, |name| name == "attention.2.bias");
     }
 }
