@@ -24,6 +24,11 @@ pub struct Range {
 }
 
 impl Range {
+    /// `(0, ∞)`: a positive finite quantity.
+    pub const POSITIVE: Range = Range::open(0.0, f64::INFINITY);
+    /// `[0, ∞)`: a non-negative finite quantity.
+    pub const NON_NEGATIVE: Range = Range::closed_open(0.0, f64::INFINITY);
+
     /// `[min, max]`.
     pub const fn closed(min: f64, max: f64) -> Self {
         Range {
@@ -41,6 +46,16 @@ impl Range {
             max,
             min_open: true,
             max_open: false,
+        }
+    }
+
+    /// `[min, max)`: e.g. a finite quantity with a floor, `[1, ∞)`.
+    pub const fn closed_open(min: f64, max: f64) -> Self {
+        Range {
+            min,
+            max,
+            min_open: false,
+            max_open: true,
         }
     }
 

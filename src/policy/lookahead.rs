@@ -91,9 +91,8 @@ pub struct VelocityLimits {
 impl VelocityLimits {
     /// Checks both limits are finite and positive.
     pub fn validate(&self) -> Result<(), LookaheadConfigError> {
-        const POSITIVE: Range = Range::open(0.0, f64::INFINITY);
-        POSITIVE.check("robot_limits.max_speed", self.max_speed)?;
-        POSITIVE.check("robot_limits.max_accel", self.max_accel)?;
+        Range::POSITIVE.check("robot_limits.max_speed", self.max_speed)?;
+        Range::POSITIVE.check("robot_limits.max_accel", self.max_accel)?;
         Ok(())
     }
 }
@@ -397,8 +396,8 @@ impl Lookahead {
         &self.rewards
     }
 
-    /// V of each action's next joint state (last evaluated decision; empty after a bare
-    /// [`Lookahead::prepare`]).
+    /// V of each action's next joint state, capped by [`ValueBound`] with `value_bound` (last
+    /// evaluated decision; empty after a bare [`Lookahead::prepare`]).
     pub fn values(&self) -> &[f32] {
         &self.values
     }

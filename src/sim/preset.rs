@@ -235,12 +235,6 @@ impl SimConfig {
     /// Checks that every number is finite and in range.
     pub fn validate(&self) -> Result<(), super::SimError> {
         use crate::range::Range;
-        // finite and > 0 / ≥ 0 (the open upper end keeps ∞ out)
-        let positive = Range::open(0.0, f64::INFINITY);
-        let non_negative = Range {
-            min_open: false,
-            ..positive
-        };
         for (name, value) in [
             ("time_step", self.time_step),
             ("time_limit", self.time_limit),
@@ -252,28 +246,20 @@ impl SimConfig {
             ("orca.neighbor_dist", self.orca.neighbor_dist),
             ("orca.time_horizon", self.orca.time_horizon),
         ] {
-            positive.check(name, value)?;
+            Range::POSITIVE.check(name, value)?;
         }
         for (name, value) in [
             ("orca.safety_space", self.orca.safety_space),
             ("orca.radius_padding", self.orca.radius_padding),
         ] {
-            non_negative.check(name, value)?;
+            Range::NON_NEGATIVE.check(name, value)?;
         }
-        Range {
-            max_open: true,
-            ..Range::closed(0.0, self.time_limit)
-        }
-        .check("timeout_margin", self.timeout_margin)?;
+        Range::closed_open(0.0, self.time_limit).check("timeout_margin", self.timeout_margin)?;
         match self.human_v_pref {
-            SpeedDistribution::Fixed(v) => positive.check("human_v_pref", v)?,
+            SpeedDistribution::Fixed(v) => Range::POSITIVE.check("human_v_pref", v)?,
             SpeedDistribution::Uniform { min, max } => {
-                positive.check("human_v_pref.min", min)?;
-                Range {
-                    min_open: false,
-                    ..Range::open(min, f64::INFINITY)
-                }
-                .check("human_v_pref.max", max)?;
+                Range::POSITIVE.check("human_v_pref.min", min)?;
+                Range::closed_open(min, f64::INFINITY).check("human_v_pref.max", max)?;
             }
         }
         self.social_force.validate()

@@ -135,9 +135,10 @@ impl SocialForceParams {
         ];
         for (name, value, min, max) in checks {
             // finite values only: an infinite upper end is open
-            let range = crate::range::Range {
-                max_open: max.is_infinite(),
-                ..crate::range::Range::closed(min, max)
+            let range = if max.is_infinite() {
+                crate::range::Range::closed_open(min, max)
+            } else {
+                crate::range::Range::closed(min, max)
             };
             range.check(name, value)?;
         }

@@ -3,7 +3,7 @@
 
 use super::explorer::TimeoutTarget;
 use crate::policy::nets::{NetConfig, NetKind};
-use crate::policy::{HumanPrediction, LookaheadConfig, VelocityLimits};
+use crate::policy::{HumanPrediction, Lookahead, LookaheadConfig, VelocityLimits};
 use crate::range::{Range, RangeError};
 use crate::sim::{Preset, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
@@ -361,38 +361,23 @@ impl TrainConfig {
 
     /// Checks every value; cross-field rules included.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let positive = Range::open(0.0, f64::INFINITY);
-        let non_negative = Range {
-            min_open: false,
-            ..positive
-        };
         let count = |n: usize| n as f64;
-        let at_least_one = Range {
-            max_open: true,
-            ..Range::closed(1.0, f64::INFINITY)
-        };
+        let at_least_one = Range::closed_open(1.0, f64::INFINITY);
         let unit = Range::closed(0.0, 1.0);
-        Range::open_closed(0.0, 1.0).check("gamma", self.gamma)?;
+        Lookahead::GAMMA.check("gamma", self.gamma)?;
         at_least_one.check("batch_size", count(self.batch_size))?;
-        Range {
-            max_open: true,
-            ..Range::closed(count(self.batch_size), f64::INFINITY)
-        }
-        .check("memory_capacity", count(self.memory_capacity))?;
-        Range {
-            max_open: true,
-            ..unit
-        }
-        .check("momentum", self.momentum)?;
+        Range::closed_open(count(self.batch_size), f64::INFINITY)
+            .check("memory_capacity", count(self.memory_capacity))?;
+        Range::closed_open(0.0, 1.0).check("momentum", self.momentum)?;
         if let Some(m) = self.max_grad_norm {
-            positive.check("max_grad_norm", m)?;
+            Range::POSITIVE.check("max_grad_norm", m)?;
         }
         at_least_one.check("checkpoint_interval", count(self.checkpoint_interval))?;
         let il = &self.imitation;
-        positive.check("imitation.learning_rate", il.learning_rate)?;
-        non_negative.check("imitation.safety_space", il.safety_space)?;
+        Range::POSITIVE.check("imitation.learning_rate", il.learning_rate)?;
+        Range::NON_NEGATIVE.check("imitation.safety_space", il.safety_space)?;
         let rl = &self.rl;
-        positive.check("rl.learning_rate", rl.learning_rate)?;
+        Range::POSITIVE.check("rl.learning_rate", rl.learning_rate)?;
         if rl.targets == TargetKind::GreedyBackup
             && (rl.store_timeouts || rl.timeout_penalty.is_some())
         {
@@ -402,11 +387,7 @@ impl TrainConfig {
             ));
         }
         if let Some(p) = rl.timeout_penalty {
-            Range {
-                min_open: true,
-                ..Range::closed(f64::NEG_INFINITY, 0.0)
-            }
-            .check("rl.timeout_penalty", p)?;
+            Range::open_closed(f64::NEG_INFINITY, 0.0).check("rl.timeout_penalty", p)?;
             if rl.store_timeouts {
                 return Err(ConfigError::Conflict(
                     "rl.timeout_penalty stores timeouts as terminal; rl.store_timeouts bootstraps them: set one",
@@ -422,7 +403,7 @@ impl TrainConfig {
         at_least_one.check("rl.validation_interval", count(rl.validation_interval))?;
         Range::closed(0.0, 200.0).check("humans", count(self.humans))?;
         if let Some(t) = self.train_sim.time_limit {
-            positive.check("train_sim.time_limit", t)?;
+            Range::POSITIVE.check("train_sim.time_limit", t)?;
         }
         if let Some(f) = self.train_sim.social_force_max_speed_factor {
             at_least_one.check("train_sim.social_force_max_speed_factor", f)?;

@@ -74,8 +74,11 @@ pub struct SampledEpisode {
 /// trajectory learns the value of the ε-greedy behaviour; at ε ≈ 0.5 on a 16 m crossing that
 /// behaviour rarely reaches the goal in 30 s and often collides, and the greedy lookahead
 /// learns to wait. The backup values each state as the greedy policy would act from it, so
-/// exploration only chooses which states are learned, not what they are worth. It holds its
-/// own copy of the target network, synced with it, so that it can run on the sampling thread.
+/// exploration only chooses which states are learned, not what they are worth. Measured, it
+/// collapses (probes p16, p18: validation SR 0.87 → 0.12 in 500 episodes): the max over 81
+/// noisy successors overestimates, as in Q-learning without a double estimator; not in the
+/// recipe. It holds its own copy of the target network, synced with it, so that it can run on
+/// the sampling thread.
 pub struct GreedyBackup {
     vs: nn::VarStore,
     net: Box<dyn ValueNet>,

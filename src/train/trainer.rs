@@ -100,6 +100,10 @@ struct Run<'a> {
     /// Validation's simulation (the preset as it is).
     val_sim: SimConfig,
     look: LookaheadConfig,
+    /// γ̄ = γ^{Δt·v_pref} of the TD targets.
+    discount: f64,
+    /// The cap of the TD targets' bootstrapped values (`rl.value_bound`).
+    bound: Option<ValueBound>,
     run_dir: PathBuf,
     meta: ModelMetadata,
     model: ValueModel,
@@ -182,9 +186,15 @@ impl<'a> Run<'a> {
                     source: e.into(),
                 })?;
         }
+        let sim = cfg.train_sim_config();
         Ok(Run {
             cfg,
-            sim: cfg.train_sim_config(),
+            discount: cfg.gamma.powf(sim.time_step * sim.robot_v_pref),
+            bound: cfg
+                .rl
+                .value_bound
+                .then(|| ValueBound::new(&sim.reward, cfg.gamma, sim.time_step)),
+            sim,
             val_sim: cfg.sim_config(),
             look,
             run_dir,
@@ -382,26 +392,19 @@ impl<'a> Run<'a> {
         } else {
             (sampler.sample(&mut world, sim, cfg.gamma), f64::NAN)
         };
-        let episode = episode?;
+        let mut episode = episode?;
         // store (timeouts only with `store_timeouts` (bootstrapped), `timeout_penalty` or
         // greedy backups)
         if episode.outcome.is_terminal() || cfg.rl.stores_timeouts() {
             let targets = match cfg.rl.targets {
-                TargetKind::GreedyBackup => episode.backups.clone(),
-                TargetKind::Td => {
-                    let discount = cfg.gamma.powf(sim.time_step * sim.robot_v_pref);
-                    let bound = cfg
-                        .rl
-                        .value_bound
-                        .then(|| ValueBound::new(&sim.reward, cfg.gamma, sim.time_step));
-                    td_targets(
-                        &episode,
-                        self.target.net(),
-                        discount,
-                        cfg.rl.timeout_target(),
-                        bound.as_ref(),
-                    )
-                }
+                TargetKind::GreedyBackup => std::mem::take(&mut episode.backups),
+                TargetKind::Td => td_targets(
+                    &episode,
+                    self.target.net(),
+                    self.discount,
+                    cfg.rl.timeout_target(),
+                    self.bound.as_ref(),
+                ),
             };
             self.memory.push(&episode.states, &targets);
         }
