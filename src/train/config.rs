@@ -115,6 +115,11 @@ pub enum TargetKind {
     /// ([`super::explorer::GreedyBackup`]): the value of acting greedily from `s_t`, whatever
     /// the behaviour did next; every episode is stored, timeouts included.
     GreedyBackup,
+    /// The discounted return the sampled trajectory earned from `s_t`
+    /// ([`super::explorer::mc_targets`]), as the imitation targets are: no bootstrap except
+    /// once at a stored timeout (`store_timeouts`), so the network's own extrapolation never
+    /// becomes its target.
+    MonteCarlo,
 }
 
 /// Overrides of the preset's simulation for the training episodes (demonstrations and RL

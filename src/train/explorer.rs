@@ -189,8 +189,13 @@ pub fn sample_episode(
 /// Imitation targets: the discounted return from each state,
 /// `v_i = Σ_{t ≥ i} γ̄^{t−i} r_t` with `γ̄ = γ^{Δt·v_pref}`.
 pub fn return_targets(rewards: &[f32], discount: f64) -> Vec<f32> {
+    discounted_returns(rewards, discount, 0.0)
+}
+
+/// `v_i = Σ_k γ̄^k r_{i+k} + γ̄^{n-i}·tail`.
+fn discounted_returns(rewards: &[f32], discount: f64, tail: f64) -> Vec<f32> {
     let mut out = vec![0.0f32; rewards.len()];
-    let mut acc = 0.0f64;
+    let mut acc = tail;
     for i in (0..rewards.len()).rev() {
         acc = rewards[i] as f64 + discount * acc;
         out[i] = acc as f32;
@@ -245,6 +250,41 @@ pub fn td_targets(
         }
     }
     out
+}
+
+/// Monte-Carlo targets: `v_i = Σ_k γ̄^k r_{i+k}`, the discounted return the sampled
+/// trajectory actually earned from `s_i` (the behaviour's value, anchored in rewards rather
+/// than in `V_target`, so nothing the network extrapolates is fed back to it). A terminal
+/// episode ends at its last reward; a timeout ends as `timeout` says: bootstrapped once,
+/// `γ̄^{n-i}·V_target(s_T)` (capped by `bound` when given), or terminal, `+ penalty`.
+pub fn mc_targets(
+    episode: &SampledEpisode,
+    target: &dyn ValueNet,
+    discount: f64,
+    timeout: TimeoutTarget,
+    bound: Option<&ValueBound>,
+) -> Vec<f32> {
+    let mut rewards = episode.rewards.clone();
+    let mut tail = 0.0f64;
+    if !episode.outcome.is_terminal() {
+        match timeout {
+            TimeoutTarget::Bootstrap => {
+                let batch = JointState::to_batch(std::slice::from_ref(&episode.final_state));
+                let v: f64 =
+                    tch::no_grad(|| target.forward(&batch).reshape([-1]).double_value(&[0]));
+                tail = match bound {
+                    Some(b) => v.min(b.of(&episode.final_state)),
+                    None => v,
+                };
+            }
+            TimeoutTarget::Terminal(penalty) => {
+                if let Some(last) = rewards.last_mut() {
+                    *last += penalty as f32;
+                }
+            }
+        }
+    }
+    discounted_returns(&rewards, discount, tail)
 }
 
 #[cfg(test)]
@@ -411,6 +451,48 @@ mod tests {
         }
         let free = td_targets(&ep, &Ten, f64::from(g), TimeoutTarget::Bootstrap, None);
         assert!((free[0] - g * 10.0).abs() < 1e-6);
+    }
+
+    /// Rewards are 0, −0.05, 0 and V_target(s) = d_g; only a bootstrapped timeout sees V, once,
+    /// at s_T (d_g = 7), discounted to every step.
+    #[test]
+    fn monte_carlo_targets_are_the_returns_earned_and_bootstrap_only_at_a_timeout() {
+        let g = 0.5f64;
+        for outcome in [Outcome::Success, Outcome::Collision] {
+            let t = mc_targets(
+                &episode(outcome),
+                &GoalDistance,
+                g,
+                TimeoutTarget::Bootstrap,
+                None,
+            );
+            assert_eq!(t, return_targets(&[0.0, -0.05, 0.0], g), "{outcome:?}");
+        }
+        let ep = episode(Outcome::Timeout);
+        let t = mc_targets(&ep, &GoalDistance, g, TimeoutTarget::Bootstrap, None);
+        let want = [0.5 * (-0.05 + 0.25 * 7.0), -0.05 + 0.25 * 7.0, 0.5 * 7.0];
+        for (a, b) in t.iter().zip(want) {
+            assert!((f64::from(*a) - b).abs() < 1e-6, "{t:?} vs {want:?}");
+        }
+        let p = mc_targets(&ep, &GoalDistance, g, TimeoutTarget::Terminal(-0.1), None);
+        assert!(
+            (p[2] + 0.1).abs() < 1e-6 && (p[1] - (-0.05 - 0.05)).abs() < 1e-6,
+            "{p:?}"
+        );
+        let sim = SimConfig::preset(crate::sim::Preset::Paper);
+        let bound = ValueBound::new(&sim.reward, 0.9, 0.25);
+        let capped = mc_targets(
+            &ep,
+            &GoalDistance,
+            g,
+            TimeoutTarget::Bootstrap,
+            Some(&bound),
+        );
+        let cap = bound.of(&ep.final_state);
+        assert!(
+            cap < 7.0 && (f64::from(capped[2]) - g * cap).abs() < 1e-6,
+            "{capped:?}"
+        );
     }
 
     #[test]

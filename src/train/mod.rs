@@ -17,8 +17,8 @@ pub use config::{
     ConfigError, ImitationConfig, OptimizerKind, RlConfig, TargetKind, TrainConfig, TrainSimConfig,
 };
 pub use explorer::{
-    return_targets, sample_episode, td_targets, EpisodeError, GreedyBackup, SampledEpisode,
-    TimeoutTarget,
+    mc_targets, return_targets, sample_episode, td_targets, EpisodeError, GreedyBackup,
+    SampledEpisode, TimeoutTarget,
 };
 pub use log::{read_log, LogRow};
 pub use optimizer::Optimizer;

@@ -22,7 +22,9 @@
 
 use super::checkpoint::{self, Progress};
 use super::config::{TargetKind, TrainConfig};
-use super::explorer::{sample_episode, td_targets, EpisodeError, GreedyBackup, SampledEpisode};
+use super::explorer::{
+    mc_targets, sample_episode, td_targets, EpisodeError, GreedyBackup, SampledEpisode,
+};
 use super::imitation::{collect_demonstrations, DemoStats};
 use super::log::{CsvLog, LogRow};
 use super::optimizer::Optimizer;
@@ -405,6 +407,13 @@ impl<'a> Run<'a> {
                     cfg.rl.timeout_target(),
                     self.bound.as_ref(),
                 ),
+                TargetKind::MonteCarlo => mc_targets(
+                    &episode,
+                    self.target.net(),
+                    self.discount,
+                    cfg.rl.timeout_target(),
+                    self.bound.as_ref(),
+                ),
             };
             self.memory.push(&episode.states, &targets);
         }
@@ -534,7 +543,7 @@ impl Sampler {
         let (vs, net) = acting_copy(model)?;
         let policy = LookaheadPolicy::new(net, look)?;
         let backup = match cfg.rl.targets {
-            TargetKind::Td => None,
+            TargetKind::Td | TargetKind::MonteCarlo => None,
             TargetKind::GreedyBackup => {
                 let (vs, net) = acting_copy(target)?;
                 Some(GreedyBackup::new(vs, net, look)?)
