@@ -5,10 +5,12 @@
 //! simulator, agent-centric frame in the policy).
 
 mod angle;
+mod contact;
 mod limits;
 mod segment;
 
 pub use angle::{heading_of, wrap_angle};
+pub use contact::time_to_contact;
 pub use limits::{cap_speed, limit_accel, limit_velocity};
 pub use segment::{point_segment_distance, swept_min_distance};
 

@@ -29,7 +29,7 @@ use super::actions::{ActionSpace, ActionSpaceConfig, ActionSpaceError};
 use super::nets::ValueNet;
 use super::state::{BatchBuilder, JointState, StateError};
 use super::value_bound::ValueBound;
-use crate::geometry::{heading_of, limit_velocity, swept_min_distance, Vec2};
+use crate::geometry::{heading_of, limit_velocity, swept_min_distance, time_to_contact, Vec2};
 use crate::range::{Range, RangeError};
 use crate::sim::{
     is_collision, step_reward, AgentState, ObservableState, Observation, PolicyError, Preset,
@@ -76,6 +76,14 @@ pub struct LookaheadConfig {
     /// the paper's plain `r + γ̄·V`): scores never chase a value the goal cannot pay.
     #[serde(default)]
     pub value_bound: bool,
+    /// Seconds over which each action, held at constant velocity, is checked against the
+    /// humans held at theirs (default: `0`: off, the paper's one-step lookahead; range
+    /// `[0, ∞)`). Actions that would touch a human within the horizon are ruled out while any
+    /// action stays clear; if none does, the one whose contact comes latest is taken. The
+    /// one-step lookahead sees only the next 0.25 s, too short to turn away from a human
+    /// closing at 1–2 m/s under an acceleration limit.
+    #[serde(default)]
+    pub collision_horizon: f64,
 }
 
 /// Speed and acceleration limits of a holonomic base (the node's `max_speed`, `max_accel`).
@@ -120,6 +128,7 @@ impl Default for LookaheadConfig {
             value_after_terminal: true,
             robot_limits: None,
             value_bound: false,
+            collision_horizon: 0.0,
         }
     }
 }
@@ -171,6 +180,9 @@ pub struct Lookahead {
     terminal: Vec<bool>,
     /// [`ValueBound`] of each action's next state (with `value_bound`).
     bounds: Vec<f64>,
+    /// First contact within `collision_horizon` of each action held, s (∞: none; empty with
+    /// the horizon off).
+    contacts: Vec<f64>,
     values: Vec<f32>,
     scores: Vec<f64>,
     /// `[A·N]` attention in sorted-slot order; empty when the network has none.
@@ -185,6 +197,7 @@ impl Lookahead {
     /// Validates `config` and builds the engine.
     pub fn new(config: &LookaheadConfig) -> Result<Self, LookaheadConfigError> {
         Self::GAMMA.check("gamma", config.gamma)?;
+        Range::NON_NEGATIVE.check("collision_horizon", config.collision_horizon)?;
         if let Some(l) = &config.robot_limits {
             l.validate()?;
         }
@@ -198,6 +211,7 @@ impl Lookahead {
             rewards: Vec::new(),
             terminal: Vec::new(),
             bounds: Vec::new(),
+            contacts: Vec::new(),
             values: Vec::new(),
             scores: Vec::new(),
             attention: Vec::new(),
@@ -223,6 +237,13 @@ impl Lookahead {
     /// Sets the reward's [`RewardConfig::goal_first`].
     pub fn set_goal_first(&mut self, on: bool) {
         self.config.reward.goal_first = on;
+    }
+
+    /// Sets [`LookaheadConfig::collision_horizon`] (validated: finite, ≥ 0).
+    pub fn set_collision_horizon(&mut self, seconds: f64) -> Result<(), LookaheadConfigError> {
+        Range::NON_NEGATIVE.check("collision_horizon", seconds)?;
+        self.config.collision_horizon = seconds;
+        Ok(())
     }
 
     /// Sets [`LookaheadConfig::robot_limits`] (validated: finite, positive).
@@ -299,6 +320,7 @@ impl Lookahead {
         self.rewards.clear();
         self.terminal.clear();
         self.bounds.clear();
+        self.contacts.clear();
         self.values.clear();
         self.scores.clear();
         self.attention.clear();
@@ -314,6 +336,26 @@ impl Lookahead {
             }
             let d_g = (robot.goal - position).norm();
             let reached_goal = d_g < robot.radius;
+            let horizon = self.config.collision_horizon;
+            if horizon > 0.0 {
+                // a step that reaches the goal ends the episode: nothing to hold
+                let contact = (!reached_goal)
+                    .then(|| {
+                        obs.humans
+                            .iter()
+                            .filter_map(|h| {
+                                time_to_contact(
+                                    &(h.position - robot.position),
+                                    &(h.velocity - v),
+                                    h.radius + robot.radius,
+                                    horizon,
+                                )
+                            })
+                            .fold(f64::INFINITY, f64::min)
+                    })
+                    .unwrap_or(f64::INFINITY);
+                self.contacts.push(contact);
+            }
             if let Some(b) = &bound {
                 self.bounds.push(b.at(d_g, robot.v_pref, robot.radius));
             }
@@ -371,7 +413,16 @@ impl Lookahead {
                 }),
         );
         let mut best: Option<(usize, f64)> = None;
+        // with a collision horizon: the actions that stay clear, or else the latest contacts
+        let latest = self
+            .contacts
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
         for (i, &s) in self.scores.iter().enumerate() {
+            if self.contacts.get(i).is_some_and(|&c| c < latest) {
+                continue;
+            }
             if !s.is_nan() && best.is_none_or(|(_, b)| s > b + TIE_TOLERANCE) {
                 best = Some((i, s));
             }
@@ -389,6 +440,12 @@ impl Lookahead {
     /// Whether no decision was prepared yet.
     pub fn is_empty(&self) -> bool {
         self.rewards.is_empty()
+    }
+
+    /// First contact of each action held within the collision horizon, s (∞: none; empty
+    /// with the horizon off) (last decision).
+    pub fn contacts(&self) -> &[f64] {
+        &self.contacts
     }
 
     /// Predicted reward of each action (last decision).
@@ -671,6 +728,94 @@ mod tests {
     /// A network whose values grow away from the goal (an extrapolation, V = d_g) drives the
     /// plain lookahead away; capped by the geometric bound, every score falls with the
     /// distance and the robot heads for its goal.
+    /// V = −d_g: the straight line to the goal scores best, into a human walking down it.
+    struct Toward;
+    impl ValueNet for Toward {
+        fn kind(&self) -> crate::policy::nets::NetKind {
+            crate::policy::nets::NetKind::CamRl
+        }
+        fn forward(&self, batch: &crate::policy::nets::StateBatch) -> Tensor {
+            batch.robot.select(1, 0) * -1.0
+        }
+    }
+
+    #[test]
+    fn the_collision_horizon_rules_out_an_action_that_closes_on_a_human() {
+        let r = robot((0.0, 10.0));
+        // 3 m ahead, walking at the robot at 1 m/s: held at 1 m/s, the straight action touches
+        // (gap 3 − 0.6 closing at 2 m/s) after 1.2 s
+        let humans = [crate::testutil::human((0.0, 3.0), (0.0, -1.0))];
+        let straight = ActionSpace::default()
+            .index_of(Action::Move {
+                heading: 4,
+                speed: 4,
+            })
+            .unwrap();
+        let with = |horizon: f64| {
+            let mut l = Lookahead::new(&LookaheadConfig {
+                collision_horizon: horizon,
+                ..Default::default()
+            })
+            .unwrap();
+            let best = l.evaluate(&Toward, &obs(&r, &humans)).unwrap();
+            (best, l.contacts().to_vec(), l.scores().to_vec())
+        };
+        let (off, contacts, _) = with(0.0);
+        assert_eq!(off, straight);
+        assert!(contacts.is_empty());
+        let (short, _, _) = with(1.0);
+        assert_eq!(
+            short, straight,
+            "a contact after 1.2 s is beyond a 1 s horizon"
+        );
+        let (best, contacts, scores) = with(1.5);
+        assert!(
+            (contacts[straight] - 1.2).abs() < 1e-9,
+            "{}",
+            contacts[straight]
+        );
+        assert_ne!(best, straight);
+        assert!(contacts[best].is_infinite());
+        // the best of the actions that stay clear
+        for (i, (&c, &s)) in contacts.iter().zip(&scores).enumerate() {
+            if c.is_infinite() {
+                assert!(s <= scores[best] + TIE_TOLERANCE, "action {i}");
+            }
+        }
+        assert!(Lookahead::new(&LookaheadConfig {
+            collision_horizon: f64::NAN,
+            ..Default::default()
+        })
+        .is_err());
+    }
+
+    /// Boxed in by humans closing from every side, every action touches one: the robot takes
+    /// the action whose contact comes latest rather than failing or ignoring the horizon.
+    #[test]
+    fn when_every_action_touches_a_human_the_latest_contact_is_taken() {
+        let r = robot((0.0, 10.0));
+        let humans: Vec<ObservableState> = (0..16)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::TAU / 16.0;
+                let (c, s) = (a.cos(), a.sin());
+                crate::testutil::human((2.0 * c, 2.0 * s), (-1.5 * c, -1.5 * s))
+            })
+            .collect();
+        let mut l = Lookahead::new(&LookaheadConfig {
+            collision_horizon: 3.0,
+            ..Default::default()
+        })
+        .unwrap();
+        let best = l.evaluate(&Toward, &obs(&r, &humans)).unwrap();
+        let latest = l
+            .contacts()
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(latest.is_finite(), "every action must touch a human here");
+        assert_eq!(l.contacts()[best], latest);
+    }
+
     #[test]
     fn the_value_bound_stops_the_chase_of_an_extrapolated_value() {
         struct Away;

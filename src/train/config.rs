@@ -91,6 +91,11 @@ pub struct RlConfig {
     pub timeout_penalty: Option<f64>,
     /// What a stored RL state's value target is (default: `td`, the paper's eq. 6).
     pub targets: TargetKind,
+    /// Demonstration transitions kept in the replay memory for good, never overwritten by RL
+    /// episodes ([`super::ReplayMemory::pin`]; DQfD's permanent demonstrations) (default: `0`,
+    /// the paper's ring buffer: RL episodes push every demonstration out). Must be below
+    /// `memory_capacity`.
+    pub demonstrations_kept: usize,
     /// Cap every bootstrapped value — in the TD targets and in the lookahead's scores, in
     /// training and in the model file — by the geometric bound
     /// [`crate::policy::ValueBound`] (default: `false`, the paper's plain values).
@@ -101,6 +106,9 @@ pub struct RlConfig {
     /// The lookahead adds γ̄·V(s') after a predicted collision or goal too (default: `true`,
     /// CrowdNav's `predict`); see [`LookaheadConfig::value_after_terminal`].
     pub lookahead_value_after_terminal: bool,
+    /// The lookahead's collision horizon, s, in training and in the model file (default:
+    /// `0`, off); see [`LookaheadConfig::collision_horizon`].
+    pub lookahead_collision_horizon: f64,
 }
 
 /// The value target of a stored RL state.
@@ -199,9 +207,11 @@ impl Default for RlConfig {
             store_timeouts: false,
             timeout_penalty: None,
             targets: TargetKind::Td,
+            demonstrations_kept: 0,
             value_bound: false,
             lookahead_humans: HumanPrediction::ConstantVelocity,
             lookahead_value_after_terminal: true,
+            lookahead_collision_horizon: 0.0,
         }
     }
 }
@@ -355,6 +365,7 @@ impl TrainConfig {
             value_after_terminal: self.rl.lookahead_value_after_terminal,
             robot_limits: self.robot_limits,
             value_bound: self.rl.value_bound,
+            collision_horizon: self.rl.lookahead_collision_horizon,
             ..LookaheadConfig::for_sim(&self.train_sim_config())
         }
     }
@@ -383,12 +394,21 @@ impl TrainConfig {
         Range::NON_NEGATIVE.check("imitation.safety_space", il.safety_space)?;
         let rl = &self.rl;
         Range::POSITIVE.check("rl.learning_rate", rl.learning_rate)?;
+        Range::NON_NEGATIVE.check(
+            "rl.lookahead_collision_horizon",
+            rl.lookahead_collision_horizon,
+        )?;
         if rl.targets == TargetKind::GreedyBackup
             && (rl.store_timeouts || rl.timeout_penalty.is_some())
         {
             return Err(ConfigError::Conflict(
                 "rl.targets: greedy_backup stores every episode and ends no target on the \
                  trajectory: rl.store_timeouts and rl.timeout_penalty do not apply",
+            ));
+        }
+        if rl.demonstrations_kept >= self.memory_capacity {
+            return Err(ConfigError::Conflict(
+                "rl.demonstrations_kept must leave room in the memory for RL transitions: keep it below memory_capacity",
             ));
         }
         if let Some(p) = rl.timeout_penalty {
@@ -488,6 +508,17 @@ mod tests {
         std::fs::write(&p, "rl:\n  targets: greedy_backup\n").unwrap();
         let c = TrainConfig::from_yaml_file(&p).unwrap();
         assert!(c.rl.stores_timeouts() && c.rl.targets == TargetKind::GreedyBackup);
+        std::fs::write(
+            &p,
+            "rl:\n  targets: monte_carlo\n  demonstrations_kept: 50000\n",
+        )
+        .unwrap();
+        let c = TrainConfig::from_yaml_file(&p).unwrap();
+        assert_eq!(
+            (c.rl.targets, c.rl.demonstrations_kept),
+            (TargetKind::MonteCarlo, 50_000)
+        );
+        assert!(!c.rl.stores_timeouts());
         for bad in [
             "train_sim:\n  time_limit: -1\n",
             "train_sim:\n  social_force_max_speed_factor: 0.5\n",
@@ -497,6 +528,7 @@ mod tests {
             "rl:\n  timeout_penalty: -0.1\n  store_timeouts: true\n",
             "rl:\n  targets: greedy_backup\n  timeout_penalty: 0\n",
             "rl:\n  targets: bellman\n",
+            "memory_capacity: 1000\nrl:\n  demonstrations_kept: 1000\n",
         ] {
             std::fs::write(&p, bad).unwrap();
             assert!(TrainConfig::from_yaml_file(&p).is_err(), "{bad}");

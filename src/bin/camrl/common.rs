@@ -133,6 +133,10 @@ pub struct PolicyArgs {
     /// of eq. 5; overrides the model's).
     #[arg(long)]
     pub goal_first: bool,
+    /// Learned policies: rule out actions that, held, would touch a human within this many
+    /// seconds while another action stays clear (overrides the model's; 0 = off).
+    #[arg(long, value_name = "SECONDS")]
+    pub collision_horizon: Option<f64>,
 }
 
 impl PolicyArgs {
@@ -205,6 +209,9 @@ impl PolicyArgs {
         if self.forecast && LEARNED_POLICIES.contains(&self.policy.as_str()) {
             name.push_str("_forecast");
         }
+        if let Some(h) = self.collision_horizon.filter(|h| *h > 0.0) {
+            name.push_str(&format!("_horizon{h}s"));
+        }
         if self.nav_params.is_some() {
             name.push_str("_deployed");
         }
@@ -265,6 +272,9 @@ impl PreparedPolicy {
                 }
                 if a.goal_first {
                     policy.set_goal_first(true);
+                }
+                if let Some(h) = a.collision_horizon {
+                    policy.set_collision_horizon(h)?;
                 }
                 policy.set_robot_limits(self.limits)?;
                 Ok(Box::new(policy))

@@ -265,6 +265,7 @@ fn replay_policy(
         forecast: false,
         no_value_after_terminal: false,
         goal_first: false,
+        collision_horizon: None,
     };
     policy_args
         .prepare_with(&SimConfig::preset(preset), model)?

@@ -170,6 +170,7 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
         forecast: false,
         no_value_after_terminal: false,
         goal_first: false,
+        collision_horizon: None,
     }];
     // The reference row "what any policy could achieve here": only for an invisible robot,
     // whose crowd has a fixed future.
@@ -186,6 +187,7 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
             forecast: false,
             no_value_after_terminal: false,
             goal_first: false,
+            collision_horizon: None,
         });
     }
     let mut skipped = Vec::new();
@@ -200,6 +202,7 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
                 forecast: false,
                 no_value_after_terminal: false,
                 goal_first: false,
+                collision_horizon: None,
             });
         } else {
             skipped.push(name.to_string());

@@ -150,6 +150,11 @@ impl LookaheadPolicy {
         self.engine.set_goal_first(on);
     }
 
+    /// Sets [`super::LookaheadConfig::collision_horizon`].
+    pub fn set_collision_horizon(&mut self, seconds: f64) -> Result<(), LookaheadConfigError> {
+        self.engine.set_collision_horizon(seconds)
+    }
+
     /// Sets [`LookaheadConfig::robot_limits`] (the base's speed and acceleration limits).
     pub fn set_robot_limits(
         &mut self,
