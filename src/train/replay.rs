@@ -20,6 +20,8 @@ pub struct ReplayMemory {
     max_humans: usize,
     len: usize,
     next: usize,
+    /// Slots `[0, pinned)` are never overwritten ([`ReplayMemory::pin`]).
+    pinned: usize,
 }
 
 impl ReplayMemory {
@@ -35,7 +37,27 @@ impl ReplayMemory {
             max_humans,
             len: 0,
             next: 0,
+            pinned: 0,
         }
+    }
+
+    /// Keeps the transitions in slots `[0, k)` for good: from now on the ring cycles over the
+    /// other slots only. Called on a memory the demonstrations filled, it keeps `k` of them in
+    /// every later mini-batch's draw (a share `k / capacity` once the memory is full), as
+    /// DQfD keeps its demonstrations, so the values RL bootstraps from stay anchored to
+    /// returns that were actually earned. `k` is clamped to what is held and below capacity.
+    pub fn pin(&mut self, k: usize) -> usize {
+        let k = k.min(self.len).min(self.capacity.saturating_sub(1));
+        self.pinned = k;
+        if self.next < k {
+            self.next = k % self.capacity.max(1);
+        }
+        k
+    }
+
+    /// Transitions kept for good ([`ReplayMemory::pin`]).
+    pub fn pinned(&self) -> usize {
+        self.pinned
     }
 
     /// Transitions held.
@@ -89,7 +111,11 @@ impl ReplayMemory {
                 self.value
                     .narrow(0, dst, k)
                     .copy_(&values.narrow(0, src, k));
-                self.next = (self.next + room) % self.capacity;
+                self.next = if self.next + room == self.capacity {
+                    self.pinned
+                } else {
+                    self.next + room
+                };
                 self.len = (self.len + room).min(self.capacity);
                 done += room;
             }
@@ -126,6 +152,7 @@ impl ReplayMemory {
             self.max_humans as i64,
             self.len as i64,
             self.next as i64,
+            self.pinned as i64,
         ]);
         vec![
             ("robot".into(), self.robot.shallow_clone()),
@@ -147,7 +174,8 @@ impl ReplayMemory {
         };
         let meta: Vec<i64> =
             Vec::<i64>::try_from(get("meta")?).map_err(|e: tch::TchError| e.to_string())?;
-        if meta.len() != 4 || meta.iter().any(|&v| v < 0) {
+        // 4 counters before pinning existed (nothing pinned), 5 since
+        if !(meta.len() == 4 || meta.len() == 5) || meta.iter().any(|&v| v < 0) {
             return Err(format!("replay checkpoint has a malformed `meta` {meta:?}"));
         }
         let (capacity, max_humans, len, next) = (
@@ -156,6 +184,7 @@ impl ReplayMemory {
             meta[2] as usize,
             meta[3] as usize,
         );
+        let pinned = meta.get(4).map_or(0, |&p| p as usize);
         let m = ReplayMemory {
             robot: get("robot")?,
             humans: get("humans")?,
@@ -165,13 +194,16 @@ impl ReplayMemory {
             max_humans,
             len,
             next,
+            pinned,
         };
         let ok = m.robot.size() == [capacity as i64, ROBOT_DIM]
             && m.humans.size() == [capacity as i64, max_humans as i64, HUMAN_DIM]
             && m.mask.size() == [capacity as i64, max_humans as i64]
             && m.value.size() == [capacity as i64]
             && len <= capacity
-            && next < capacity.max(1);
+            && next < capacity.max(1)
+            && pinned <= len
+            && (pinned == 0 || pinned < capacity);
         if ok {
             Ok(m)
         } else {
@@ -239,6 +271,29 @@ mod tests {
         let v: Vec<f32> = Vec::try_from(v).unwrap();
         // Slots 0 and 1 were overwritten by transitions 5 and 6.
         assert_eq!(v, vec![5.0, 6.0, 2.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn pinned_slots_survive_every_wrap_and_checkpoints() {
+        let mut m = ReplayMemory::new(5, 3);
+        let states: Vec<JointState> = (0..12).map(|i| state(2, i as f64)).collect();
+        let targets: Vec<f32> = (0..12).map(|i| i as f32).collect();
+        m.push(&states[..5], &targets[..5]);
+        assert_eq!(m.pin(2), 2);
+        m.push(&states[5..], &targets[5..]);
+        let all = Tensor::arange(5, (Kind::Int64, tch::Device::Cpu));
+        let v: Vec<f32> = Vec::try_from(m.gather(&all).1).unwrap();
+        // 0 and 1 pinned; 5..=11 cycled through slots 2..5: 5,6,7 | 8,9,10 | 11
+        assert_eq!(v, vec![0.0, 1.0, 11.0, 9.0, 10.0]);
+        let m2 = ReplayMemory::from_named_tensors(m.to_named_tensors()).unwrap();
+        assert_eq!(m2.pinned(), 2);
+        // pinning is clamped to what is held and leaves a slot to cycle through
+        let mut small = ReplayMemory::new(4, 2);
+        small.push(&states[..2], &targets[..2]);
+        assert_eq!(small.pin(10), 2);
+        let mut full = ReplayMemory::new(3, 2);
+        full.push(&states[..3], &targets[..3]);
+        assert_eq!(full.pin(3), 2);
     }
 
     #[test]

@@ -231,6 +231,10 @@ impl<'a> Run<'a> {
             stats.successes,
             stats.transitions
         );
+        if cfg.rl.demonstrations_kept > 0 {
+            let kept = self.memory.pin(cfg.rl.demonstrations_kept);
+            log::info!("{kept} demonstration transitions kept in the memory for good");
+        }
         let epochs = if let Some(path) = &cfg.imitation.from_model {
             start_from_model(&mut self.model, path)?;
             log::info!(
