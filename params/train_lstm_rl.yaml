@@ -47,3 +47,6 @@ rl:
   lookahead_value_after_terminal: false
   # recipe: every bootstrapped value capped by what the goal can still pay (docs/decisions.md).
   value_bound: true
+  # recipe: actions that, held, would touch a human within 1.5 s are ruled out while another
+  # stays clear (docs/decisions.md).
+  lookahead_collision_horizon: 1.5
