@@ -14,8 +14,9 @@
     # Lockstep with a simulator: decide once per humans + odom pair with equal stamps.
     tick_on_input: false
     input_timeout: 0.5
-    # .inf keeps a goal that is sent once (RViz "2D Goal Pose").
-    goal_timeout: 0.5
+    # .inf: a goal sent once (RViz "2D Goal Pose") stays valid until reached or replaced;
+    # a finite value (s) for planners that re-publish their goal.
+    goal_timeout: .inf
 
     # Robot and humans (m, m/s).
     max_humans: 20
@@ -23,7 +24,10 @@
     robot_radius: 0.3
     v_pref: 1.0
     predict_humans: true
+    # Bad tracks (faster than max_human_speed, NaN, …) are dropped and counted.
     max_human_speed: 5.0
+    min_track_confidence: 0.0
+    drop_occluded_tracks: false
 
     # Command limits.
     max_speed: 1.0

@@ -12,8 +12,11 @@ use camrl::geometry::Vec2;
 use camrl::nav::{NavConfig, Navigator};
 use camrl::nodes::crowd_sim::{record_episode, RecordConfig, RecordSummary};
 use camrl::nodes::nav::{replay, ReplayConfig};
-use camrl::ros::msgs::geometry_msgs::Twist;
+use camrl::ros::msgs::builtin_interfaces::Time;
+use camrl::ros::msgs::camrl_msgs::TrackedHumanArray;
+use camrl::ros::msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Twist};
 use camrl::ros::msgs::nav_msgs::Odometry;
+use camrl::ros::msgs::std_msgs::Header;
 use camrl::ros::qos;
 use camrl::sim::{
     case_seed, run_episode, scenario, OrcaRobot, Outcome, Phase, ScenarioKind, SimConfig,
@@ -613,4 +616,69 @@ fn committed_sample_bag_replays_through_the_navigator() {
          changed on purpose, re-record it: camrl record-sim --out {SAMPLE_BAG} --scenario circle \
          --humans 5 --case 0 --force"
     );
+}
+
+/// A bag as a tracker and RViz write it: humans (none) and odometry at 10 Hz for 8 s, and
+/// one goal at the start ("2D Goal Pose" publishes once).
+fn one_goal_bag(dir: &Path) -> PathBuf {
+    let bag_dir = dir.join("one_goal");
+    let mut w = BagWriter::create(&bag_dir, &WriterOptions::default()).unwrap();
+    let hum = w
+        .add_topic::<TrackedHumanArray>("/humans", &qos::SENSOR_DATA)
+        .unwrap();
+    let odom = w.add_topic::<Odometry>("/odom", &qos::SENSOR_DATA).unwrap();
+    let goal = w
+        .add_topic::<PoseStamped>("/goal_pose", &qos::RELIABLE)
+        .unwrap();
+    let t0: i64 = 1_700_000_000_000_000_000;
+    let header = |ns: i64| Header::new(Time::from_nanos(ns), "odom");
+    let pose = PoseStamped {
+        header: header(t0),
+        pose: Pose {
+            position: Point::new(0.0, 6.0, 0.0),
+            orientation: Quaternion::IDENTITY,
+        },
+    };
+    w.write(goal, t0 as u64, &pose).unwrap();
+    for k in 0..80 {
+        let ns = t0 + k * 100_000_000;
+        let humans = TrackedHumanArray {
+            header: header(ns),
+            humans: vec![],
+        };
+        w.write(hum, ns as u64, &humans).unwrap();
+        let mut o = Odometry {
+            header: header(ns),
+            child_frame_id: "base_link".into(),
+            ..Odometry::default()
+        };
+        o.pose.pose.orientation = Quaternion::IDENTITY;
+        w.write(odom, ns as u64 + 1, &o).unwrap();
+    }
+    w.finish().unwrap();
+    bag_dir
+}
+
+#[test]
+fn a_bag_with_one_goal_drives_with_the_default_goal_timeout() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bag = BagReader::open(one_goal_bag(tmp.path())).unwrap();
+    let orca = || Box::new(OrcaRobot::new(SimConfig::default().orca));
+    let mut nav = Navigator::new(NavConfig::default(), orca()).unwrap();
+    let s = replay(&bag, &mut nav, &ReplayConfig::default()).unwrap();
+    // 7.9 s of inputs at 0.25 s: every tick commands (the robot stays put in the bag) but the
+    // first, at the goal's log time, before the first odometry.
+    assert!(s.ticks >= 30, "{s}");
+    assert_eq!(s.commands, s.ticks - 1, "{s}");
+    assert_eq!(s.stops_by_reason.get("stale_input"), None, "{s}");
+    // The old default (the goal stale after 0.5 s) stops after two ticks: the opt-in check.
+    let streamed = NavConfig {
+        goal_timeout: 0.5,
+        ..NavConfig::default()
+    };
+    let mut nav = Navigator::new(streamed, orca()).unwrap();
+    let s = replay(&bag, &mut nav, &ReplayConfig::default()).unwrap();
+    assert!(s.commands <= 3, "{s}");
+    let stale = s.stops_by_reason.get("stale_input").copied();
+    assert_eq!(stale, Some(s.ticks - s.commands - 1), "{s}");
 }

@@ -84,13 +84,7 @@ fn odom(t: f64, x: f64, y: f64, yaw: f64) -> OdomInput {
 }
 
 fn human(id: u64, x: f64, y: f64, t: f64) -> HumanTrack {
-    HumanTrack {
-        id,
-        position: vec2(x, y),
-        velocity: vec2(0.0, 0.0),
-        radius: None,
-        stamp: t,
-    }
+    HumanTrack::at(id, vec2(x, y), vec2(0.0, 0.0), t)
 }
 
 /// Feeds all three inputs stamped and received at `t`.
@@ -125,10 +119,16 @@ fn assert_finite(c: &Command) {
     );
 }
 
+/// The goal freshness check of streaming planners (opt-in): stale after 0.5 s, as odometry.
+const STREAMED_GOAL: NavConfig = NavConfig {
+    goal_timeout: 0.5,
+    ..NavConfig::DEFAULT
+};
+
 #[test]
 fn stale_inputs_give_one_zero_then_silence_and_resume_when_fresh() {
     for stale in [InputKind::Odom, InputKind::Humans, InputKind::Goal] {
-        let (mut nav, _) = scripted(NavConfig::default(), vec2(1.0, 0.0));
+        let (mut nav, _) = scripted(STREAMED_GOAL, vec2(1.0, 0.0));
         feed(&mut nav, 0.0, odom(0.0, 0.0, 0.0, 0.0), vec![], (10.0, 0.0));
         assert!(is_command(&nav.tick(at(0.25))), "{stale}");
         // Refresh everything but `stale` until it is older than 0.5 s.
@@ -191,6 +191,89 @@ fn stale_inputs_give_one_zero_then_silence_and_resume_when_fresh() {
 }
 
 #[test]
+fn a_goal_sent_once_drives_until_reached_by_default_and_a_new_goal_replaces_it() {
+    let (mut nav, _) = scripted(NavConfig::default(), vec2(1.0, 0.0));
+    // One goal at t = 0 (RViz's "2D Goal Pose"), then only odometry and humans for 60 s.
+    feed(&mut nav, 0.0, odom(0.0, 0.0, 0.0, 0.0), vec![], (10.0, 0.0));
+    for k in 1..=240 {
+        let t = 0.25 * k as f64;
+        nav.set_odom(odom(t, 0.0, 0.0, 0.0), t + STEADY_OFFSET)
+            .unwrap();
+        nav.set_humans(
+            HumansInput {
+                stamp: t,
+                humans: vec![],
+            },
+            t + STEADY_OFFSET,
+        )
+        .unwrap();
+        let out = nav.tick(at(t));
+        assert!(is_command(&out), "t = {t}: {:?}", out.reason);
+    }
+    // Reached: one zero, then silence while the goal is kept.
+    nav.set_odom(odom(60.25, 9.9, 0.0, 0.0), 60.25 + STEADY_OFFSET)
+        .unwrap();
+    nav.set_humans(
+        HumansInput {
+            stamp: 60.25,
+            humans: vec![],
+        },
+        60.25 + STEADY_OFFSET,
+    )
+    .unwrap();
+    let out = nav.tick(at(60.25));
+    assert!(is_zero_stop(&out) && out.reason == Some(NavError::GoalReached));
+    assert_eq!(nav.tick(at(60.3)).action, TickAction::Silent);
+    // Replaced by a goal elsewhere: driving again, toward the new goal.
+    nav.set_goal(
+        GoalInput {
+            stamp: 61.0,
+            x: 0.0,
+            y: 0.0,
+        },
+        61.0 + STEADY_OFFSET,
+    )
+    .unwrap();
+    nav.set_odom(odom(61.0, 9.9, 0.0, 0.0), 61.0 + STEADY_OFFSET)
+        .unwrap();
+    nav.set_humans(
+        HumansInput {
+            stamp: 61.0,
+            humans: vec![],
+        },
+        61.0 + STEADY_OFFSET,
+    )
+    .unwrap();
+    assert!(is_command(&nav.tick(at(61.0))));
+
+    // The same one-shot goal with the streaming check opted in: stale after 0.5 s.
+    let (mut nav, _) = scripted(STREAMED_GOAL, vec2(1.0, 0.0));
+    feed(&mut nav, 0.0, odom(0.0, 0.0, 0.0, 0.0), vec![], (10.0, 0.0));
+    nav.set_odom(odom(0.75, 0.0, 0.0, 0.0), 0.75 + STEADY_OFFSET)
+        .unwrap();
+    nav.set_humans(
+        HumansInput {
+            stamp: 0.75,
+            humans: vec![],
+        },
+        0.75 + STEADY_OFFSET,
+    )
+    .unwrap();
+    let out = nav.tick(at(0.75));
+    assert!(
+        matches!(
+            out.reason,
+            Some(NavError::StaleInput {
+                input: InputKind::Goal,
+                ..
+            })
+        ),
+        "{:?}",
+        out.reason
+    );
+}
+
+#[test]
 fn a_silent_publisher_is_stale_by_the_steady_clock_even_when_the_ros_clock_is_paused() {
     let (mut nav, _) = scripted(NavConfig::default(), vec2(1.0, 0.0));
     feed(&mut nav, 5.0, odom(5.0, 0.0, 0.0, 0.0), vec![], (10.0, 0.0));
@@ -241,9 +324,40 @@ fn goal_reached_gives_one_zero_then_silence_until_a_new_goal() {
 }
 
 #[test]
+fn a_bad_track_is_dropped_and_counted_and_the_robot_drives_around_the_good_ones() {
+    let (mut nav, script) = scripted(NavConfig::default(), vec2(1.0, 0.0));
+    feed(&mut nav, 0.0, odom(0.0, 0.0, 0.0, 0.0), vec![], (10.0, 0.0));
+    let mut nan = human(4, 2.0, 0.0, 0.25);
+    nan.velocity.y = f64::NAN;
+    let mut fast = human(5, 2.0, 1.0, 0.25);
+    fast.velocity.x = 40.0; // 40 m/s: not a person.
+    let drops = nav
+        .set_humans(
+            HumansInput {
+                stamp: 0.25,
+                humans: vec![human(1, 3.0, 0.0, 0.25), nan, fast],
+            },
+            0.25 + STEADY_OFFSET,
+        )
+        .expect("a batch with bad tracks is still valid");
+    assert_eq!(drops.invalid, 2);
+    assert!(
+        matches!(drops.first_invalid, Some(NavError::InvalidInput { ref what, .. }) if what == "humans[id=4].velocity.y"),
+        "{drops:?}"
+    );
+    nav.set_odom(odom(0.25, 0.0, 0.0, 0.0), 0.25 + STEADY_OFFSET)
+        .unwrap();
+    let out = nav.tick(at(0.25));
+    assert!(is_command(&out), "{:?}", out.reason);
+    let seen = script.lock().unwrap().seen.clone();
+    assert_eq!(seen.len(), 1, "only the good track is planned around");
+    assert_eq!(seen[0].position, vec2(3.0, 0.0));
+}
+
+#[test]
 fn nan_in_odom_or_humans_gives_zero_and_invalid_input_never_a_nan_command() {
     type Poison = fn(&mut Navigator, f64) -> Result<(), NavError>;
-    let poisons: [Poison; 4] = [
+    let poisons: [Poison; 3] = [
         |nav, t| {
             nav.set_odom(
                 OdomInput {
@@ -263,26 +377,14 @@ fn nan_in_odom_or_humans_gives_zero_and_invalid_input_never_a_nan_command() {
             )
         },
         |nav, t| {
-            let mut h = human(4, 2.0, 0.0, t);
-            h.velocity.y = f64::NAN;
             nav.set_humans(
                 HumansInput {
-                    stamp: t,
-                    humans: vec![human(1, 3.0, 0.0, t), h],
+                    stamp: f64::NAN,
+                    humans: vec![human(1, 3.0, 0.0, t)],
                 },
                 t + STEADY_OFFSET,
             )
-        },
-        |nav, t| {
-            let mut h = human(4, 2.0, 0.0, t);
-            h.velocity.x = 40.0; // 40 m/s: not a person.
-            nav.set_humans(
-                HumansInput {
-                    stamp: t,
-                    humans: vec![h],
-                },
-                t + STEADY_OFFSET,
-            )
+            .map(|_| ())
         },
     ];
     for (k, poison) in poisons.iter().enumerate() {
@@ -554,11 +656,8 @@ fn closed_loop(
             .iter()
             .enumerate()
             .map(|(i, h)| HumanTrack {
-                id: i as u64,
-                position: h.state.position,
-                velocity: h.state.velocity,
                 radius: Some(h.state.radius),
-                stamp: t,
+                ..HumanTrack::at(i as u64, h.state.position, h.state.velocity, t)
             })
             .collect();
         feed(nav, t, o, humans, (goal.x, goal.y));

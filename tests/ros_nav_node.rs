@@ -23,8 +23,8 @@ use camrl::ros::msgs::std_msgs::Header;
 use camrl::ros::{qos, RosArgs, RosMessage};
 
 use harness::{
-    b, count_nonzero, d, fast, goal, header, humans, is_zero, odometry, s, speed, Collected,
-    Feeder, Rig, Scene, SLACK, WAIT,
+    b, count_nonzero, d, fast, fast_one_shot_goal, goal, header, humans, is_zero, odometry, s,
+    speed, Collected, Feeder, Rig, Scene, SLACK, WAIT,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -128,6 +128,66 @@ async fn reaching_the_goal_sends_one_zero_and_then_nothing() {
     rig.stop().await;
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_goal_sent_once_keeps_the_robot_driving_with_the_default_goal_timeout() {
+    const DOMAIN: u16 = 109;
+    let mut rig = Rig::start(DOMAIN, &fast_one_shot_goal());
+    let cmds = rig.cmd_vel();
+    let diags = rig.diagnostics();
+    // The goal is re-sent only until it is known to have arrived (the first command:
+    // a volatile reliable sample published before matching is lost), then never again.
+    let feeder = Feeder::start(&mut rig.peer, "", Scene::crossing());
+    rig.peer.spin();
+    let t0 = Instant::now();
+    assert!(
+        cmds.wait_since(t0, |c| count_nonzero(c) >= 1).await,
+        "no commands"
+    );
+    feeder.set(Some(Scene {
+        publish_goal: false,
+        ..Scene::crossing()
+    }));
+    let last_goal = Instant::now();
+    // Four times the old 0.5 s default, 13 periods of 0.1 s: a command every period.
+    tokio::time::sleep(Duration::from_millis(2000)).await;
+    let after = cmds.since(last_goal + Duration::from_millis(200));
+    assert!(count_nonzero(&after) >= 10, "{after:?}");
+    assert!(after.iter().all(|(_, t)| !is_zero(t)), "a stop: {after:?}");
+    let goal_age = diags.all().last().and_then(|(_, a)| {
+        a.status[0]
+            .values
+            .iter()
+            .find(|kv| kv.key == "goal_age_s")
+            .and_then(|kv| kv.value.parse::<f64>().ok())
+    });
+    assert!(goal_age.is_some_and(|a| a > 0.5), "goal_age_s {goal_age:?}");
+    let subscribers = diags.all().last().and_then(|(_, a)| {
+        a.status[0]
+            .values
+            .iter()
+            .find(|kv| kv.key == "cmd_vel_subscribers")
+            .map(|kv| kv.value.clone())
+    });
+    assert_eq!(
+        subscribers.as_deref(),
+        Some("1"),
+        "the test's cmd_vel reader"
+    );
+    // Reached (robot at the goal): one zero, then silence, although no goal comes anymore.
+    feeder.set(Some(Scene {
+        robot: (0.0, 5.9),
+        publish_goal: false,
+        ..Scene::crossing()
+    }));
+    let arrived = Instant::now();
+    tokio::time::sleep(Duration::from_millis(1000)).await;
+    let after = cmds.since(arrived);
+    let zero = after.iter().position(|(_, t)| is_zero(t));
+    assert_eq!(zero.map(|i| i + 1), Some(after.len()), "{after:?}");
+    drop(feeder);
+    rig.stop().await;
+}
+
 /// A message of the humans topic's type name with a shorter layout: the node cannot decode it.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct TruncatedHumans {
@@ -148,7 +208,7 @@ impl RosMessage for TruncatedHumans {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn nan_and_undecodable_inputs_stop_the_robot_without_killing_the_node() {
+async fn a_nan_track_is_dropped_and_undecodable_input_stops_the_robot_without_killing_the_node() {
     const DOMAIN: u16 = 102;
     // A long input timeout: a stop within it comes from the rejection, not from staleness.
     let mut rig = Rig::start(
@@ -172,31 +232,42 @@ async fn nan_and_undecodable_inputs_stop_the_robot_without_killing_the_node() {
         "no commands"
     );
 
-    // NaN position: exactly one zero, diagnostics name the invalid value.
+    // A NaN track beside a good one: dropped and counted, the robot drives on (no zero).
     let nan_at = Instant::now();
+    let two = || Scene {
+        humans: vec![(2.0, 3.0), (-2.0, 3.0)],
+        ..Scene::crossing()
+    };
     feeder.set(Some(Scene {
         nan_human: true,
-        ..Scene::crossing()
+        ..two()
     }));
-    tokio::time::sleep(Duration::from_millis(800)).await;
-    let after = cmds.since(nan_at);
-    assert_eq!(
-        after.iter().filter(|(_, t)| is_zero(t)).count(),
-        1,
-        "{after:?}"
-    );
-    assert!(after.last().is_some_and(|(_, t)| is_zero(t)), "{after:?}");
-    assert!(diags
-        .since(nan_at)
-        .iter()
-        .any(|(_, a)| a.status[0].message.contains("invalid input")
-            && a.status[0].level == DiagnosticStatus::ERROR));
-    let resumed = Instant::now();
-    feeder.set(Some(Scene::crossing()));
+    let value = |a: &camrl::ros::msgs::diagnostic_msgs::DiagnosticArray, key: &str| {
+        a.status[0]
+            .values
+            .iter()
+            .find(|kv| kv.key == key)
+            .map(|kv| kv.value.clone())
+    };
     assert!(
-        cmds.wait_since(resumed, |c| count_nonzero(c) >= 2).await,
-        "no resume after NaN"
+        diags
+            .wait_since(nan_at, |d| d.iter().any(|(_, a)| {
+                value(a, "dropped_tracks_invalid").is_some_and(|v| v != "0")
+                    && value(a, "humans").as_deref() == Some("1")
+                    && value(a, "state").as_deref() == Some("commanding")
+            }))
+            .await,
+        "no diagnostics counting the dropped track: {:?}",
+        diags.since(nan_at).last()
     );
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let after = cmds.since(nan_at);
+    assert!(count_nonzero(&after) >= 3, "{after:?}");
+    assert!(
+        after.iter().all(|(_, t)| !is_zero(t)),
+        "a stop for one bad track: {after:?}"
+    );
+    feeder.set(Some(Scene::crossing()));
 
     // Undecodable humans messages while odometry and goal go on: the node stops (well
     // within the 5 s input timeout, so by rejection) and stays alive.
@@ -239,6 +310,36 @@ async fn nan_and_undecodable_inputs_stop_the_robot_without_killing_the_node() {
     assert!(
         cmds.wait_since(resumed, |c| count_nonzero(c) >= 2).await,
         "no resume"
+    );
+    drop(feeder);
+    rig.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn commanding_into_an_unmatched_cmd_vel_is_reported() {
+    const DOMAIN: u16 = 111;
+    // No one subscribes `/cmd_vel` (as with a wrong remapping): diagnostics say so.
+    let mut rig = Rig::start(DOMAIN, &fast(&[("diagnostics_period", d(0.0))]));
+    let diags = rig.diagnostics();
+    let feeder = Feeder::start(&mut rig.peer, "", Scene::crossing());
+    rig.peer.spin();
+    let value = |a: &camrl::ros::msgs::diagnostic_msgs::DiagnosticArray, key: &str| {
+        a.status[0]
+            .values
+            .iter()
+            .find(|kv| kv.key == key)
+            .map(|kv| kv.value.clone())
+    };
+    let t0 = Instant::now();
+    assert!(
+        diags
+            .wait_since(t0, |d| d.iter().any(|(_, a)| {
+                value(a, "state").as_deref() == Some("commanding")
+                    && value(a, "cmd_vel_subscribers").as_deref() == Some("0")
+            }))
+            .await,
+        "no diagnostics with cmd_vel_subscribers = 0: {:?}",
+        diags.all().last()
     );
     drop(feeder);
     rig.stop().await;

@@ -24,8 +24,10 @@ pub struct NavConfig {
     /// receipt) or by their stamps (default: `0.5` = two control periods; range `(0, 60]`).
     pub input_timeout: f64,
     /// The goal is stale when older than this, s, by the steady clock or its stamp (default:
-    /// `0.5`, equal to `input_timeout` as DESIGN §6 asks, so a goal must be re-published;
-    /// range `(0, ∞]`: `inf` accepts a goal sent once, as RViz does).
+    /// `inf`: a goal stays valid until it is reached or replaced, as users send goals — RViz's
+    /// "2D Goal Pose" publishes once; range `(0, ∞]`). A finite value is the freshness check
+    /// for streaming planners that re-publish their goal (DESIGN §6's original default was
+    /// `input_timeout`; issue 9 changed it: the one-shot goal was stale after 0.5 s).
     pub goal_timeout: f64,
     /// Robot disc radius, m (default: `0.3`, DESIGN §2; range `(0, 5]`).
     pub robot_radius: f64,
@@ -54,9 +56,17 @@ pub struct NavConfig {
     /// Whether human positions are moved forward to the decision time by
     /// `velocity · (now − stamp)` before planning (default: `true`, DESIGN §6).
     pub predict_humans: bool,
-    /// Tracks faster than this are rejected as invalid input, m/s (default: `5.0`: the fastest
-    /// simulated human walks at 3.0 m/s · 1.3 (social force cap) = 3.9 m/s; range `(0, 100]`).
+    /// Tracks faster than this are dropped as invalid (and counted), m/s (default: `5.0`: the
+    /// fastest simulated human walks at 3.0 m/s · 1.3 (social force cap) = 3.9 m/s; range
+    /// `(0, 100]`).
     pub max_human_speed: f64,
+    /// Tracks whose confidence (`TrackedHuman.confidence`, `Person.reliability`) is below this
+    /// are dropped (default: `0.0`: every track is kept — trackers scale confidence
+    /// differently, and many publishers leave it 0; range `[0, 1]`).
+    pub min_track_confidence: f64,
+    /// Whether tracks marked occluded (predicted without a measurement) are dropped (default:
+    /// `false`: a person the tracker believes is there is planned around).
+    pub drop_occluded_tracks: bool,
 }
 
 impl Default for NavConfig {
@@ -70,7 +80,7 @@ impl NavConfig {
     pub const DEFAULT: NavConfig = NavConfig {
         control_period: 0.25,
         input_timeout: 0.5,
-        goal_timeout: 0.5,
+        goal_timeout: f64::INFINITY,
         robot_radius: 0.3,
         v_pref: 1.0,
         human_radius: 0.3,
@@ -80,6 +90,8 @@ impl NavConfig {
         goal_tolerance: 0.3,
         predict_humans: true,
         max_human_speed: 5.0,
+        min_track_confidence: 0.0,
+        drop_occluded_tracks: false,
     };
 
     /// Valid `control_period`, s.
@@ -104,6 +116,8 @@ impl NavConfig {
     pub const GOAL_TOLERANCE: Range = Range::open_closed(0.0, 10.0);
     /// Valid `max_human_speed`, m/s.
     pub const MAX_HUMAN_SPEED: Range = Range::open_closed(0.0, 100.0);
+    /// Valid `min_track_confidence`.
+    pub const MIN_TRACK_CONFIDENCE: Range = Range::closed(0.0, 1.0);
 
     /// Checks every field against the range stated in its doc; the first violation is
     /// returned. Nothing is adjusted.
@@ -131,6 +145,11 @@ impl NavConfig {
                 Self::MAX_HUMAN_SPEED,
             ),
             ("max_humans", self.max_humans as f64, Self::MAX_HUMANS),
+            (
+                "min_track_confidence",
+                self.min_track_confidence,
+                Self::MIN_TRACK_CONFIDENCE,
+            ),
         ];
         for (name, value, range) in ranges {
             range.check(name, value)?;
@@ -166,6 +185,11 @@ mod tests {
         assert_eq!(c.validate(), Ok(()));
         assert_eq!(c.control_period, 0.25);
         assert_eq!(c.goal_tolerance, c.robot_radius);
+        assert_eq!(
+            c.goal_timeout,
+            f64::INFINITY,
+            "a one-shot goal never goes stale"
+        );
         assert!((c.max_velocity_step() - 0.5).abs() < 1e-12);
     }
 
@@ -223,10 +247,17 @@ mod tests {
         );
         assert_eq!(
             rejected(NavConfig {
-                goal_timeout: f64::INFINITY,
+                goal_timeout: 0.5,
                 ..d()
             }),
             "accepted"
+        );
+        assert_eq!(
+            rejected(NavConfig {
+                goal_timeout: 0.0,
+                ..d()
+            }),
+            "goal_timeout"
         );
         let e = NavConfig {
             v_pref: 20.0,

@@ -22,6 +22,29 @@ pub struct HumanTrack {
     pub radius: Option<f64>,
     /// When `position` was measured, s (ROS clock); usually the message's header stamp.
     pub stamp: f64,
+    /// The tracker's confidence in `[0, 1]` (`TrackedHuman.confidence`, `Person.reliability`);
+    /// `None` when the message type has none. Below `NavConfig::min_track_confidence` the
+    /// track is dropped.
+    pub confidence: Option<f64>,
+    /// Whether the tracker predicts this human without a measurement
+    /// (`TrackedHuman.is_occluded`); dropped only with `NavConfig::drop_occluded_tracks`.
+    pub occluded: bool,
+}
+
+impl HumanTrack {
+    /// A visible track of unknown radius and confidence: `id` at `position` (m) moving at
+    /// `velocity` (m/s), odom frame, measured at `stamp` (s).
+    pub fn at(id: u64, position: Vec2, velocity: Vec2, stamp: f64) -> Self {
+        HumanTrack {
+            id,
+            position,
+            velocity,
+            radius: None,
+            stamp,
+            confidence: None,
+            occluded: false,
+        }
+    }
 }
 
 /// One batch of tracked humans (one `TrackedHumanArray` message). An empty batch means "no

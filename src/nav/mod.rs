@@ -11,7 +11,8 @@
 //! Data flow of one control period:
 //! 1. the caller converts messages into [`OdomInput`], [`HumansInput`] and [`GoalInput`] and
 //!    hands them over with their steady receive time ([`Navigator::set_odom`], …); invalid
-//!    values are rejected on arrival ([`validate_humans`]) and block planning;
+//!    values are rejected on arrival and block planning, except a bad track, which is dropped
+//!    from its batch and counted ([`filter_humans`]);
 //! 2. every `control_period` the caller calls [`Navigator::tick`] with [`NavTime`] (ROS and
 //!    steady clock);
 //! 3. [`Navigator::plan`] checks freshness ([`check_fresh`]), the goal ([`goal_reached`]),
@@ -29,9 +30,12 @@
 //!   stamp age (ROS clock); a stamp more than the timeout ahead is [`NavError::ClockSkew`].
 //! - **Invalid input blocks.** A NaN/∞ or absurd message is rejected on arrival *and* replaces
 //!   the previous one, so the robot stops instead of driving on the last good message until it
-//!   goes stale. One bad track invalidates its batch (dropping it would hide a person).
-//! - **Goal staleness** uses its own `goal_timeout` (default = `input_timeout`, as DESIGN §6
-//!   asks; `inf` for one-shot RViz goals). A reached goal latches until a goal at another
+//!   goes stale. A bad *track* is dropped and counted instead (issue 9): it has no usable
+//!   position or motion, and one tracker glitch must not stop the robot for the whole batch.
+//! - **Goal staleness** uses its own `goal_timeout`: by default `inf`, so a goal sent once
+//!   (RViz's "2D Goal Pose", a bag with one goal) stays valid until reached or replaced; a
+//!   finite value opts in to the freshness check for planners that stream their goal (DESIGN
+//!   §6 had `input_timeout`; issue 9). A reached goal latches until a goal at another
 //!   position, or one stamped earlier (simulator reset), arrives.
 //! - **Acceleration reference**: the last command while commanding; after any stop the
 //!   measured odometry velocity (the base is no longer following the old command). Both the
@@ -60,6 +64,6 @@ pub use limits::{base_to_odom, cap_speed, limit_accel, limit_velocity, odom_to_b
 pub use navigator::Navigator;
 pub use output::{Command, HumanAttention, InputAges, TickAction, TickOutput};
 pub use tracking::{
-    predict_position, select_nearest, validate_humans, validate_track, MAX_TRACK_RADIUS,
+    filter_humans, predict_position, select_nearest, validate_track, TrackDrops, MAX_TRACK_RADIUS,
 };
 pub use watchdog::{check_fresh, input_age, InputTimes, NavTime};

@@ -11,7 +11,7 @@ use super::goal::{goal_reached, is_new_goal};
 use super::input::{GoalInput, HumansInput, OdomInput};
 use super::limits::{base_to_odom, limit_velocity, odom_to_base};
 use super::output::{Command, HumanAttention, InputAges, TickAction, TickOutput};
-use super::tracking::{predict_position, select_nearest, validate_humans};
+use super::tracking::{filter_humans, predict_position, select_nearest, TrackDrops};
 use super::watchdog::{check_fresh, InputSlot, InputTimes, NavTime};
 use crate::geometry::{wrap_angle, Vec2};
 use crate::sim::{AgentState, ObservableState, Observation, RobotPolicy};
@@ -153,18 +153,33 @@ impl Navigator {
         checked
     }
 
-    /// Stores the newest batch of humans, received at steady time `received` (s). An empty
-    /// batch is valid. An invalid batch (see [`crate::nav::validate_humans`]) is returned as
-    /// an error and replaces the old one, so planning stops until a valid batch arrives.
-    pub fn set_humans(&mut self, humans: HumansInput, received: f64) -> Result<(), NavError> {
+    /// Stores the newest batch of humans, received at steady time `received` (s), without its
+    /// bad tracks: an invalid, low-confidence or (if so configured) occluded track is dropped
+    /// and counted in the returned [`TrackDrops`] ([`crate::nav::filter_humans`]). An empty
+    /// batch is valid. A batch with a non-finite stamp (or receive time) is returned as an
+    /// error and replaces the old one, so planning stops until a valid batch arrives.
+    pub fn set_humans(
+        &mut self,
+        mut humans: HumansInput,
+        received: f64,
+    ) -> Result<TrackDrops, NavError> {
         let checked = check_finite(&[("humans.received", received)])
-            .and_then(|()| validate_humans(&humans, self.config.max_human_speed));
+            .and_then(|()| filter_humans(&mut humans, &self.config));
         let times = InputTimes {
             stamp: humans.stamp,
             received,
         };
-        self.humans.store(checked.clone().map(|()| humans), times);
+        let stored = match &checked {
+            Ok(_) => Ok(humans),
+            Err(e) => Err(e.clone()),
+        };
+        self.humans.store(stored, times);
         checked
+    }
+
+    /// The newest valid batch of humans as stored (bad tracks dropped), however old.
+    pub fn humans(&self) -> Option<&HumansInput> {
+        self.humans.value()
     }
 
     /// Stores the goal, received at steady time `received` (s). A new goal (new position, or

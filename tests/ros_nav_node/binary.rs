@@ -9,7 +9,7 @@ use camrl::ros::msgs::geometry_msgs::Twist;
 use camrl::ros::msgs::visualization_msgs::MarkerArray;
 use camrl::ros::{markdown_table, qos, ParamSet};
 
-use super::harness::{count_nonzero, root, speed, Collected, Feeder, Peer, Scene, WAIT};
+use super::harness::{count_nonzero, is_zero, root, speed, Collected, Feeder, Peer, Scene, WAIT};
 
 /// Runs `camrl_nav` with `args` to completion (≤ `WAIT`), returning status and stderr.
 fn run_bin(args: &[&str]) -> (Option<i32>, String, String) {
@@ -68,7 +68,7 @@ fn params_file_and_overrides_merge_end_to_end() {
         "-p",
         "max_speed:=0.5",
         "-p",
-        "goal_timeout:=.inf",
+        "goal_timeout:=2.0",
     ]);
     assert_eq!(code, Some(0), "{err}");
     assert!(
@@ -76,7 +76,7 @@ fn params_file_and_overrides_merge_end_to_end() {
         "{out}"
     );
     assert!(out.contains("    max_speed: 0.5\n"), "{out}");
-    assert!(out.contains("    goal_timeout: .inf\n"), "{out}");
+    assert!(out.contains("    goal_timeout: 2.0\n"), "{out}");
     assert!(out.contains("    control_period: 0.25\n"), "{out}");
     let (code, table, _) = run_bin(&["--print-param-table"]);
     assert_eq!(code, Some(0));
@@ -95,25 +95,39 @@ impl Drop for Proc {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_binary_runs_with_ros_args_remaps_and_stops_cleanly_on_sigterm() {
-    const DOMAIN: u16 = 108;
+    signal_while_driving("TERM", 108, "/robot1", "/base/cmd").await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_binary_sends_a_final_zero_on_sigint() {
+    signal_while_driving("INT", 110, "/robot2", "/robot2/cmd_vel").await;
+}
+
+/// Runs the binary in `ns` (`cmd_vel` remapped to `cmd_topic` unless that is the default),
+/// feeds it until it commands, sends `SIG<signal>` while still feeding, and checks: a clean
+/// exit (status 0), and a zero `cmd_vel` after the signal — the node's last word, although its
+/// inputs are fresh (so the zero is the clean stop's, not the watchdog's).
+async fn signal_while_driving(signal: &str, domain: u16, ns: &str, cmd_topic: &str) {
+    let ns_arg = format!("__ns:={ns}");
+    let cmd_arg = format!("cmd_vel:={cmd_topic}");
+    let mut args = vec!["--ros-args", "-r", ns_arg.as_str()];
+    if cmd_topic != format!("{ns}/cmd_vel") {
+        args.extend(["-r", cmd_arg.as_str()]);
+    }
+    args.extend([
+        "--params-file",
+        "params/camrl_nav.yaml",
+        "-p",
+        "policy:=orca",
+        "-p",
+        "max_speed:=0.5",
+        "-p",
+        "control_period:=0.1",
+    ]);
     let child = Command::new(env!("CARGO_BIN_EXE_camrl_nav"))
-        .args([
-            "--ros-args",
-            "-r",
-            "__ns:=/robot1",
-            "-r",
-            "cmd_vel:=/base/cmd",
-            "--params-file",
-            "params/camrl_nav.yaml",
-            "-p",
-            "policy:=orca",
-            "-p",
-            "max_speed:=0.5",
-            "-p",
-            "control_period:=0.1",
-        ])
+        .args(&args)
         .current_dir(root())
-        .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+        .env("ROS_DOMAIN_ID", domain.to_string())
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         .env("RUST_LOG", "info,rustdds=warn,ros2_client=warn")
         .stdout(Stdio::null())
@@ -130,17 +144,17 @@ async fn the_binary_runs_with_ros_args_remaps_and_stops_cleanly_on_sigterm() {
         let _ = stderr.read_to_string(&mut log);
         log
     });
-    let mut peer = Peer::new(DOMAIN);
-    let cmds = Collected::start(peer.subscription::<Twist>("/base/cmd", &qos::COMMAND));
+    let mut peer = Peer::new(domain);
+    let cmds = Collected::start(peer.subscription::<Twist>(cmd_topic, &qos::COMMAND));
     let markers = Collected::start(
-        peer.subscription::<MarkerArray>("/robot1/camrl_nav/markers", &qos::RELIABLE),
+        peer.subscription::<MarkerArray>(&format!("{ns}/camrl_nav/markers"), &qos::RELIABLE),
     );
-    let feeder = Feeder::start(&mut peer, "/robot1", Scene::crossing());
+    let feeder = Feeder::start(&mut peer, ns, Scene::crossing());
     peer.spin();
     let t0 = Instant::now();
     assert!(
         cmds.wait_since(t0, |c| count_nonzero(c) >= 3).await,
-        "nothing on /base/cmd"
+        "nothing on {cmd_topic}"
     );
     assert!(
         markers.wait_since(t0, |m| !m.is_empty()).await,
@@ -149,10 +163,17 @@ async fn the_binary_runs_with_ros_args_remaps_and_stops_cleanly_on_sigterm() {
     for (_, c) in cmds.all() {
         assert!(speed(&c) <= 0.5 + 1e-9, "max_speed:=0.5 not applied: {c:?}");
     }
-    drop(feeder);
+    // Still driving (the start-up's zero for missing inputs is long past): the inputs keep
+    // coming while the signal is sent.
+    assert!(
+        cmds.all().last().is_some_and(|(_, c)| !is_zero(c)),
+        "{:?}",
+        cmds.all()
+    );
     let pid = proc.0.id().to_string();
+    let signalled = Instant::now();
     let killed = Command::new("kill")
-        .args(["-TERM", &pid])
+        .args([format!("-{signal}"), pid])
         .status()
         .expect("kill");
     assert!(killed.success());
@@ -169,17 +190,28 @@ async fn the_binary_runs_with_ros_args_remaps_and_stops_cleanly_on_sigterm() {
     if status.is_none() {
         let _ = proc.0.kill();
     }
+    drop(feeder);
     let log = log_reader.join().unwrap_or_default();
     assert_eq!(
         status.and_then(|s| s.code()),
         Some(0),
-        "no clean exit on SIGTERM:\n{log}"
+        "no clean exit on SIG{signal}:\n{log}"
+    );
+    // Delivery of the last sample may trail the exit by a few ms on the test's side.
+    let after = cmds.since(signalled);
+    let got_zero = cmds
+        .wait_since(signalled, |c| c.last().is_some_and(|(_, t)| is_zero(t)))
+        .await;
+    assert!(
+        got_zero,
+        "no final zero after SIG{signal}: {after:?}\n{log}"
     );
     assert!(
         log.contains("max_speed = 0.5 (-p override)"),
         "config not logged:\n{log}"
     );
-    assert!(log.contains("SIGTERM"), "{log}");
+    assert!(log.contains(&format!("SIG{signal}")), "{log}");
+    assert!(log.contains("final zero cmd_vel sent"), "{log}");
     peer.shutdown().await;
 }
 

@@ -167,8 +167,10 @@ pub(crate) struct Scene {
     pub humans: Vec<(f64, f64)>,
     /// Make the first human's position NaN.
     pub nan_human: bool,
-    /// Publish the humans message (odometry and goal always).
+    /// Publish the humans message (odometry always).
     pub publish_humans: bool,
+    /// Publish the goal (every 50 ms, as a streaming planner would).
+    pub publish_goal: bool,
 }
 
 impl Scene {
@@ -179,6 +181,7 @@ impl Scene {
             humans: vec![(2.0, 3.0)],
             nan_human: false,
             publish_humans: true,
+            publish_goal: true,
         }
     }
 }
@@ -258,7 +261,9 @@ impl Feeder {
                 let scene = shared.lock().expect("lock").clone();
                 if let Some(scene) = scene {
                     let now = Time::now_system();
-                    let _ = gl.publish(goal(now, scene.goal));
+                    if scene.publish_goal {
+                        let _ = gl.publish(goal(now, scene.goal));
+                    }
                     if scene.publish_humans {
                         let _ = hum.publish(humans(now, &scene));
                     }
@@ -372,6 +377,14 @@ pub(crate) fn fast(extra: &[(&'static str, ParamValue)]) -> Vec<(&'static str, P
     v.push(("policy", s("orca")));
     v.extend(extra.iter().cloned());
     v
+}
+
+/// [`fast`] without `goal_timeout`: the default, a goal valid until reached or replaced.
+pub(crate) fn fast_one_shot_goal() -> Vec<(&'static str, ParamValue)> {
+    fast(&[])
+        .into_iter()
+        .filter(|(name, _)| *name != "goal_timeout")
+        .collect()
 }
 
 /// Slack on the watchdog deadline for DDS delivery and a loaded 2-core machine, s.

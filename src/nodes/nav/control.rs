@@ -17,7 +17,11 @@
 //!    in and that stamp was not decided yet — [`Navigator::tick`] runs and its action is
 //!    published as it says: a command, the one zero of a stop, nothing while silent (lockstep
 //!    publishes a zero then too: one `cmd_vel` per simulated step);
-//! 4. markers (if enabled) and, when due or when the state changed, `/diagnostics` follow.
+//! 4. markers (if enabled) and, when due or when the state changed, `/diagnostics` follow;
+//!    after every command the matched subscribers of `cmd_vel` are counted (a warning while
+//!    there are none);
+//! 5. on [`Event::Shutdown`] (SIGINT, SIGTERM) or when the node is gone, one final zero
+//!    `cmd_vel` is published before the thread ends.
 //!
 //! Nothing here panics on input: every failure is logged (throttled) and counted.
 
@@ -26,7 +30,7 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use ros2_client::Publisher;
+use ros2_client::{Node, Publisher};
 
 use super::outputs::{
     age_value, diagnostic_level, diagnostics_msg, markers_msg, twist_from_command,
@@ -36,7 +40,7 @@ use super::params::NavNodeConfig;
 use super::schedule::{pair_time, Lockstep, PairInput, TimerSchedule};
 use crate::nav::{
     Command, GoalInput, HumanTrack, HumansInput, InputKind, NavTime, Navigator, OdomInput,
-    TickAction, TickOutput,
+    TickAction, TickOutput, TrackDrops,
 };
 use crate::ros::msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
 use crate::ros::msgs::geometry_msgs::{Twist, TwistStamped};
@@ -81,9 +85,13 @@ pub(super) enum CmdVelPublisher {
     Stamped(Publisher<TwistStamped>),
 }
 
-/// The control thread's publishers.
+/// The control thread's publishers, and the node that made them (their matched-subscriber
+/// counts are the node's).
 pub(super) struct Outputs {
+    pub node: Arc<Node>,
     pub cmd_vel: CmdVelPublisher,
+    /// The resolved `cmd_vel` topic, for the log.
+    pub cmd_vel_topic: String,
     pub markers: Publisher<MarkerArray>,
     pub diagnostics: Publisher<DiagnosticArray>,
 }
@@ -136,6 +144,8 @@ struct Counters {
     commands: u64,
     stops: u64,
     rejected: u64,
+    /// Tracks dropped from humans messages since start, by reason.
+    dropped_tracks: TrackDrops,
 }
 
 /// Identity strings of the diagnostics status.
@@ -167,6 +177,8 @@ pub(super) struct Control {
     last_state: Option<(u8, &'static str)>,
     planning_ms_max: f64,
     throttle: LogThrottle,
+    /// Matched subscriptions of `cmd_vel` at the last command (`None` before the first).
+    cmd_vel_matched: Option<usize>,
 }
 
 fn slot(kind: InputKind) -> usize {
@@ -219,6 +231,7 @@ impl Control {
             last_state: None,
             planning_ms_max: 0.0,
             throttle: LogThrottle::new(LOG_PERIOD),
+            cmd_vel_matched: None,
         }
     }
 
@@ -231,14 +244,52 @@ impl Control {
         u64::try_from(self.epoch.elapsed().as_nanos()).unwrap_or(u64::MAX)
     }
 
-    /// Runs until [`Event::Shutdown`] or until every sender is gone.
+    /// Runs until [`Event::Shutdown`] or until every sender is gone, then publishes one
+    /// final zero `cmd_vel` (SIGINT, SIGTERM, node dropped): whatever the robot was doing,
+    /// the base is told to stop before the node leaves.
     pub fn run(mut self, events: Receiver<Event>) {
         if self.config.tick_on_input {
             self.run_lockstep(&events);
         } else {
             self.run_timer(&events);
         }
+        let stamp = self.clock.now().as_secs_f64();
+        self.publish_cmd(&Command::zero(stamp));
+        log::info!(
+            "camrl_nav: final zero cmd_vel sent on {} ({} matched subscriber(s))",
+            self.outputs.cmd_vel_topic,
+            self.cmd_vel_subscribers()
+        );
         log::debug!("camrl_nav control thread stopped");
+    }
+
+    /// How many subscriptions `cmd_vel` is matched with now.
+    fn cmd_vel_subscribers(&self) -> usize {
+        let node = &self.outputs.node;
+        match &self.outputs.cmd_vel {
+            CmdVelPublisher::Twist(p) => p.get_subscription_count(node),
+            CmdVelPublisher::Stamped(p) => p.get_subscription_count(node),
+        }
+    }
+
+    /// Warns (every [`LOG_PERIOD`] at most) while commands go to a `cmd_vel` no subscriber is
+    /// matched with: a wrong remapping, namespace, type (`enable_stamped_cmd_vel`) or QoS
+    /// means the base never hears them.
+    fn check_cmd_vel_matched(&mut self) {
+        let matched = self.cmd_vel_subscribers();
+        self.cmd_vel_matched = Some(matched);
+        if matched == 0 {
+            if let Some(n) = self.throttle.allow("cmd_vel_unmatched") {
+                log::warn!(
+                    "camrl_nav: cmd_vel {} ({}) has no matched subscriber: no base receives the commands (check remapping, namespace, message type and QoS: reliable); {n} similar suppressed",
+                    self.outputs.cmd_vel_topic,
+                    match self.outputs.cmd_vel {
+                        CmdVelPublisher::Twist(_) => "geometry_msgs/Twist",
+                        CmdVelPublisher::Stamped(_) => "geometry_msgs/TwistStamped",
+                    }
+                );
+            }
+        }
     }
 
     fn run_lockstep(&mut self, events: &Receiver<Event>) {
@@ -320,11 +371,15 @@ impl Control {
                 received,
             } => {
                 self.rejections[slot(InputKind::Humans)] = None;
-                self.humans.clear();
-                self.humans.extend_from_slice(&input.humans);
                 self.humans_received = Some(received);
-                if let Err(e) = self.nav.set_humans(input, received) {
-                    self.count_invalid("invalid_humans", &e.to_string());
+                match self.nav.set_humans(input, received) {
+                    Ok(drops) => self.count_drops(&drops),
+                    Err(e) => self.count_invalid("invalid_humans", &e.to_string()),
+                }
+                // The tracks as the navigator keeps them (bad ones dropped): the markers'.
+                self.humans.clear();
+                if let Some(batch) = self.nav.humans() {
+                    self.humans.extend_from_slice(&batch.humans);
                 }
                 self.after_pair_input(PairInput::Humans, stamp_ns);
             }
@@ -348,6 +403,25 @@ impl Control {
             Event::Shutdown => return false,
         }
         true
+    }
+
+    /// Counts the tracks the navigator dropped from one humans message; invalid ones are
+    /// logged (throttled), the thresholds' drops are the configuration's and are not.
+    fn count_drops(&mut self, drops: &TrackDrops) {
+        self.counters.dropped_tracks.add(drops);
+        if drops.invalid == 0 {
+            return;
+        }
+        if let Some(suppressed) = self.throttle.allow("invalid_track") {
+            let first = drops
+                .first_invalid
+                .as_ref()
+                .map_or_else(String::new, |e| format!(": {e}"));
+            log::warn!(
+                "camrl_nav: dropped {} invalid track(s) of a humans message{first} (the other tracks are used; {suppressed} similar suppressed)",
+                drops.invalid
+            );
+        }
     }
 
     fn count_invalid(&mut self, key: &'static str, what: &str) {
@@ -378,7 +452,7 @@ impl Control {
                     stamp: f64::NAN,
                     humans: Vec::new(),
                 };
-                self.nav.set_humans(invalid, received)
+                self.nav.set_humans(invalid, received).map(|_| ())
             }
             InputKind::Goal => {
                 self.goal = None;
@@ -453,6 +527,7 @@ impl Control {
         };
         if let Some(c) = command {
             self.publish_cmd(&c);
+            self.check_cmd_vel_matched();
         }
         let latency_ms = self
             .humans_received
@@ -567,8 +642,25 @@ impl Control {
             kv("stops", self.counters.stops.to_string()),
             kv("rejected_messages", self.counters.rejected.to_string()),
             kv(
+                "dropped_tracks_invalid",
+                self.counters.dropped_tracks.invalid.to_string(),
+            ),
+            kv(
+                "dropped_tracks_low_confidence",
+                self.counters.dropped_tracks.low_confidence.to_string(),
+            ),
+            kv(
+                "dropped_tracks_occluded",
+                self.counters.dropped_tracks.occluded.to_string(),
+            ),
+            kv(
                 "dropped_messages",
                 self.dropped.load(Ordering::Relaxed).to_string(),
+            ),
+            kv(
+                "cmd_vel_subscribers",
+                self.cmd_vel_matched
+                    .map_or_else(|| "none".to_string(), |n| n.to_string()),
             ),
             kv("policy", self.nav.policy_name()),
             kv("tick_on_input", self.config.tick_on_input.to_string()),

@@ -5,8 +5,11 @@
 //! Conventions (REP-103/105, DESIGN §6):
 //! 1. `Odometry` carries the pose in the odom frame and the twist in the child (base) frame;
 //! 2. stamps are seconds on the ROS clock as `f64` ([`secs_from_time`]);
-//! 3. a track radius `≤ 0` (or non-finite) means "unknown": the navigator uses its parameter;
-//! 4. an empty `frame_id` is accepted as the default frame; any other frame than the node's
+//! 3. a track radius `≤ 0` means "unknown" (the message's definition): the navigator uses its
+//!    parameter; a NaN or infinite radius is passed on, and the navigator drops the track;
+//! 4. `TrackedHuman.confidence` and `Person.reliability` are the track's confidence,
+//!    `TrackedHuman.is_occluded` its occlusion (thresholds: `NavConfig`);
+//! 5. an empty `frame_id` is accepted as the default frame; any other frame than the node's
 //!    `odom_frame` is rejected (no TF lookup).
 
 use crate::geometry::Vec2;
@@ -63,9 +66,12 @@ fn track(h: &TrackedHuman, stamp: f64) -> HumanTrack {
         id: h.id,
         position: Vec2::new(h.position.x, h.position.y),
         velocity: Vec2::new(h.velocity.x, h.velocity.y),
-        // `> 0` is false for NaN too: unknown radius.
-        radius: (radius > 0.0).then_some(radius),
+        // `<= 0` is "unknown" by the message's definition; NaN and ∞ go to the navigator,
+        // which drops the track as invalid.
+        radius: (radius > 0.0 || !radius.is_finite()).then_some(radius),
         stamp,
+        confidence: Some(f64::from(h.confidence)),
+        occluded: h.is_occluded,
     }
 }
 
@@ -82,6 +88,8 @@ pub fn people_input(msg: &People) -> HumansInput {
             velocity: Vec2::new(p.velocity.x, p.velocity.y),
             radius: None,
             stamp,
+            confidence: Some(p.reliability),
+            occluded: false,
         })
         .collect();
     HumansInput { stamp, humans }

@@ -26,8 +26,9 @@
 //! 4. each subscription task converts its message (`inputs.rs`), checks the frame, stamps the
 //!    steady receive time and hands it over without blocking; undecodable messages and wrong
 //!    frames become rejections (the robot stops);
-//! 5. [`NavNode::shutdown`] stops the tasks and the thread, drops the node and awaits the
-//!    spinner; the caller drops the context last.
+//! 5. [`NavNode::shutdown`] stops the tasks and the thread (which publishes a final zero
+//!    `cmd_vel`), waits [`FINAL_ZERO_LINGER`], drops the node and awaits the spinner; the
+//!    caller drops the context last.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -65,6 +66,12 @@ pub const NODE_NAME: &str = "camrl_nav";
 
 /// Capacity of the input → control channel; a full channel drops the newest message.
 const EVENT_QUEUE: usize = 256;
+
+/// How long the node stays after the control thread's final zero `cmd_vel` before it is
+/// dropped, so that the reliable writer can resend the sample if it was lost (RustDDS
+/// repeats unacknowledged data on a heartbeat; ros2-client does not expose
+/// `wait_for_acknowledgments`).
+const FINAL_ZERO_LINGER: Duration = Duration::from_millis(200);
 
 /// Why the node could not start.
 #[derive(Debug, thiserror::Error)]
@@ -287,7 +294,7 @@ pub struct NavNode {
     control: Option<std::thread::JoinHandle<()>>,
     tasks: Vec<JoinHandle<()>>,
     spinner: Option<JoinHandle<()>>,
-    node: Option<Node>,
+    node: Option<Arc<Node>>,
 }
 
 impl std::fmt::Debug for NavNode {
@@ -337,15 +344,9 @@ impl NavNode {
                 &qos::COMMAND,
             )?)
         };
-        let outputs = Outputs {
-            cmd_vel,
-            markers: create_publisher::<MarkerArray>(&mut node, &topics.markers, &qos::RELIABLE)?,
-            diagnostics: create_publisher::<DiagnosticArray>(
-                &mut node,
-                &topics.diagnostics,
-                &qos::RELIABLE,
-            )?,
-        };
+        let markers = create_publisher::<MarkerArray>(&mut node, &topics.markers, &qos::RELIABLE)?;
+        let diagnostics =
+            create_publisher::<DiagnosticArray>(&mut node, &topics.diagnostics, &qos::RELIABLE)?;
         let clock = RosClock::new(config.use_sim_time);
         let epoch = Instant::now();
         let dropped = Arc::new(AtomicU64::new(0));
@@ -389,6 +390,15 @@ impl NavNode {
                 log::error!("camrl_nav spinner stopped: {e}");
             }
         });
+        // The control thread asks the node for `cmd_vel`'s matched subscribers.
+        let node = Arc::new(node);
+        let outputs = Outputs {
+            node: Arc::clone(&node),
+            cmd_vel,
+            cmd_vel_topic: topics.cmd_vel.as_str().to_string(),
+            markers,
+            diagnostics,
+        };
         let identity = Identity {
             status_name: format!("{}: navigation", setup.identity.name()),
             fqn: setup.identity.fully_qualified_name(),
@@ -451,6 +461,9 @@ impl NavNode {
                 log::error!("camrl_nav control thread ended abnormally");
             }
         }
+        // The control thread sent its final zero `cmd_vel`; a reliable writer can repeat a
+        // lost sample only while it exists.
+        tokio::time::sleep(FINAL_ZERO_LINGER).await;
         drop(self.node.take());
         if let Some(spinner) = self.spinner.take() {
             if tokio::time::timeout(Duration::from_secs(2), spinner)

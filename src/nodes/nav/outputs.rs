@@ -263,13 +263,7 @@ mod tests {
     use crate::geometry::vec2;
 
     fn track(id: u64, x: f64) -> HumanTrack {
-        HumanTrack {
-            id,
-            position: vec2(x, 1.0),
-            velocity: vec2(0.0, 0.0),
-            radius: None,
-            stamp: 0.0,
-        }
+        HumanTrack::at(id, vec2(x, 1.0), vec2(0.0, 0.0), 0.0)
     }
 
     fn scene<'a>(humans: &'a [HumanTrack], attention: &'a [HumanAttention]) -> MarkerScene<'a> {

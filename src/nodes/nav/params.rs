@@ -77,7 +77,7 @@ use ParamSpec as P;
 const D: NavConfig = NavConfig::DEFAULT;
 
 #[rustfmt::skip]
-const ROWS: [NavParam; 22] = [
+const ROWS: [NavParam; 24] = [
     parsed(P::string("policy", "learned",
         "`learned`: the value network of `model_path` in a one-step lookahead; `orca`: RVO2's ORCA (no model; tests, baselines).")),
     parsed(P::string("model_path", "models/cam_rl.safetensors",
@@ -94,7 +94,7 @@ const ROWS: [NavParam; 22] = [
         "Odometry and humans are stale when older than this, s, by receipt (steady clock) or by stamp (ROS clock).").in_range(NavConfig::INPUT_TIMEOUT),
         Apply::Double(|c, v| c.nav.input_timeout = v)),
     to(P::double("goal_timeout", D.goal_timeout,
-        "The goal is stale when older than this, s (same two clocks); `.inf` keeps a goal sent once (RViz).").in_range(NavConfig::GOAL_TIMEOUT).dynamic(),
+        "The goal is stale when older than this, s (same two clocks). `.inf`: a goal stays valid until reached or replaced (RViz's one-shot 2D Goal Pose); a finite value for planners that re-publish it.").in_range(NavConfig::GOAL_TIMEOUT).dynamic(),
         Apply::Double(|c, v| c.nav.goal_timeout = v)),
     to(P::int("max_humans", D.max_humans as i64,
         "At most this many humans, the nearest, go to the policy.").in_range(NavConfig::MAX_HUMANS),
@@ -121,8 +121,14 @@ const ROWS: [NavParam; 22] = [
         "Move human positions forward to the decision time by their velocity before planning."),
         Apply::Bool(|c, v| c.nav.predict_humans = v)),
     to(P::double("max_human_speed", D.max_human_speed,
-        "Tracks faster than this, m/s, make the humans message invalid (stop).").in_range(NavConfig::MAX_HUMAN_SPEED),
+        "Tracks faster than this, m/s, are dropped (as are tracks with NaN/∞ values, a radius > 5 m or a confidence outside [0, 1]), counted in diagnostics; the other tracks are used.").in_range(NavConfig::MAX_HUMAN_SPEED),
         Apply::Double(|c, v| c.nav.max_human_speed = v)),
+    to(P::double("min_track_confidence", D.min_track_confidence,
+        "Tracks with a confidence below this are dropped and counted (`TrackedHuman.confidence`, `people`: `Person.reliability`); `0` keeps every track.").in_range(NavConfig::MIN_TRACK_CONFIDENCE).dynamic(),
+        Apply::Double(|c, v| c.nav.min_track_confidence = v)),
+    to(P::bool("drop_occluded_tracks", D.drop_occluded_tracks,
+        "Drop (and count) tracks with `is_occluded` (predicted without a measurement); by default they are planned around like any other.").dynamic(),
+        Apply::Bool(|c, v| c.nav.drop_occluded_tracks = v)),
     to(P::bool("enable_stamped_cmd_vel", false,
         "Publish `cmd_vel` as geometry_msgs/TwistStamped (frame `base_frame`, stamp = decision time) instead of Twist."),
         Apply::Bool(|c, v| c.enable_stamped_cmd_vel = v)),
@@ -424,6 +430,8 @@ mod tests {
             "goal_tolerance",
             "predict_humans",
             "max_human_speed",
+            "min_track_confidence",
+            "drop_occluded_tracks",
             "use_sim_time",
         ] {
             assert!(NAV_PARAMS.iter().any(|s| s.name == name), "{name}");
@@ -436,6 +444,8 @@ mod tests {
         match spec.default.value() {
             ParamValue::Bool(b) => ParamValue::Bool(!b),
             ParamValue::Int(i) => ParamValue::Int(i + 1),
+            // An infinite default (`goal_timeout`): any finite value differs.
+            ParamValue::Double(d) if d.is_infinite() => ParamValue::Double(1.5),
             ParamValue::Double(d) if range.max.is_finite() => {
                 ParamValue::Double((d + range.max) / 2.0)
             }
@@ -488,6 +498,7 @@ mod tests {
             ("max_accel", NavConfig::MAX_ACCEL),
             ("goal_tolerance", NavConfig::GOAL_TOLERANCE),
             ("max_human_speed", NavConfig::MAX_HUMAN_SPEED),
+            ("min_track_confidence", NavConfig::MIN_TRACK_CONFIDENCE),
         ];
         for (name, range) in core {
             let spec = NAV_PARAMS.iter().find(|s| s.name == name).expect(name);
@@ -507,13 +518,13 @@ mod tests {
             ("max_humans", ParamValue::Int(5)),
             ("policy", ParamValue::String("orca".into())),
             ("input_format", ParamValue::String("people".into())),
-            ("goal_timeout", ParamValue::Double(f64::INFINITY)),
+            ("goal_timeout", ParamValue::Double(0.5)),
             ("enable_stamped_cmd_vel", ParamValue::Bool(true)),
         ])
         .expect("cfg");
         assert_eq!(cfg.nav.max_speed, 0.5);
         assert_eq!(cfg.nav.max_humans, 5);
-        assert_eq!(cfg.nav.goal_timeout, f64::INFINITY);
+        assert_eq!(cfg.nav.goal_timeout, 0.5);
         assert_eq!(cfg.policy, NavPolicyChoice::Orca);
         assert_eq!(cfg.input_format, InputFormat::People);
         assert!(cfg.enable_stamped_cmd_vel);

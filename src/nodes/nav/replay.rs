@@ -56,6 +56,7 @@ use super::schedule::{pair_time, Lockstep, PairInput, TimerSchedule};
 use crate::bag::{BagError, BagMessage, BagReader, MessageView};
 use crate::nav::{
     Command, GoalInput, HumansInput, NavTime, Navigator, OdomInput, TickAction, TickOutput,
+    TrackDrops,
 };
 use crate::ros::{secs_from_time, ParamSource, USE_SIM_TIME};
 
@@ -190,6 +191,8 @@ pub struct ReplaySummary {
     pub inputs: BTreeMap<String, usize>,
     /// Inputs the navigator rejected, by reason label.
     pub rejected: BTreeMap<String, usize>,
+    /// Tracks the navigator dropped from humans messages (the rest of each message is used).
+    pub dropped_tracks: TrackDrops,
     /// `cmd_vel` messages in the bag.
     pub recorded_commands: usize,
     /// Ticks where a replayed and a recorded command were compared.
@@ -350,7 +353,9 @@ pub fn replay(
 fn feed(navigator: &mut Navigator, s: &mut ReplaySummary, t_ns: u64, topic: &str, e: &Event) {
     let received = t_ns as f64 * 1e-9;
     let fed = match e {
-        Event::Humans(h, _) => navigator.set_humans(h.clone(), received),
+        Event::Humans(h, _) => navigator.set_humans(h.clone(), received).map(|drops| {
+            s.dropped_tracks.add(&drops);
+        }),
         Event::Odom(o, _) => navigator.set_odom(*o, received),
         Event::Goal(g) => navigator.set_goal(*g, received),
         Event::Clock(_) | Event::Cmd(_) => return,
@@ -578,6 +583,13 @@ impl fmt::Display for ReplaySummary {
         }
         for (reason, n) in &self.rejected {
             row(&format!("inputs rejected: {reason}"), n.to_string())?;
+        }
+        let d = &self.dropped_tracks;
+        if d.total() > 0 {
+            row(
+                "tracks dropped: invalid / low confidence / occluded",
+                format!("{} / {} / {}", d.invalid, d.low_confidence, d.occluded),
+            )?;
         }
         row("recorded cmd_vel", self.recorded_commands.to_string())?;
         row("compared commands", self.compared.to_string())?;
