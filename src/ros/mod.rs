@@ -4,7 +4,8 @@
 //! Generic ROS only: message mirrors ([`msgs`]), ROS names and remapping, the `--ros-args`
 //! subset, parameter tables, values and ROS parameter files (`params/`), the DDS participant
 //! (domain id, loopback by default), QoS presets ([`qos`]), ROS time ([`RosClock`],
-//! [`time_from_secs`]) and the start-up both node binaries share ([`startup`]). Does not own
+//! [`time_from_secs`]), a TF2 buffer ([`tf`]: stamped transforms, interpolated chained
+//! lookups) and the start-up both node binaries share ([`startup`]). Does not own
 //! any application: the `camrl_nav` and `camrl_crowd_sim` nodes, their parameter tables and
 //! their message conversions live in [`crate::nodes`]; navigation logic in `nav`, the
 //! simulator in `sim`.
@@ -43,6 +44,7 @@ mod participant;
 pub mod qos;
 mod ros_args;
 pub mod startup;
+pub mod tf;
 
 pub use clock::{
     create_clock_publisher, create_clock_subscription, follow_clock, secs_from_time,
@@ -62,6 +64,7 @@ pub use participant::{
     MAX_DOMAIN_ID,
 };
 pub use ros_args::{NameOverride, NamePart, RosArgs, RosArgsError};
+pub use tf::{Isometry, TfBuffer, TfError};
 
 /// Any failure of this layer, for node code that propagates with `?`.
 #[derive(Debug, thiserror::Error)]

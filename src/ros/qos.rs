@@ -9,9 +9,10 @@
 //! | [`COMMAND`] | reliable | keep last 1 | `cmd_vel` |
 //! | [`RELIABLE`] | reliable | keep last 10 | `goal_pose`, `~/markers`, `/diagnostics` |
 //! | [`TF`] | reliable | keep last 100 | `/tf` (tf2's depth) |
+//! | [`TF_STATIC`] | reliable, transient local | keep last 100 | `/tf_static` (latched, as tf2's static broadcaster) |
 //! | [`CLOCK`] | best effort | keep last 1 | `/clock` (rclcpp's clock QoS) |
 //!
-//! All are volatile. Matching rules to keep in mind: a best-effort subscription matches
+//! All but [`TF_STATIC`] are volatile. Matching rules to keep in mind: a best-effort subscription matches
 //! a reliable publisher, not the other way round, so the sensor inputs are subscribed
 //! best-effort to accept any publisher; `goal_pose` is reliable as RViz publishes it.
 
@@ -31,6 +32,10 @@ pub const RELIABLE: QosProfile =
 /// Reliable, keep last 100: `/tf`, as tf2_ros uses.
 pub const TF: QosProfile =
     QosProfile::publisher_default().history(History::KeepLast { depth: 100 });
+
+/// Reliable, transient local, keep last 100: `/tf_static`. Static transforms are published
+/// once; a transient-local subscription also gets those sent before it joined.
+pub const TF_STATIC: QosProfile = TF.durability(ros2_client::qos::Durability::TransientLocal);
 
 /// Best effort, keep last 1: `/clock`.
 pub const CLOCK: QosProfile = QosProfile::subscription_default();
@@ -58,5 +63,7 @@ mod tests {
         for q in [SENSOR_DATA, COMMAND, RELIABLE, TF, CLOCK] {
             assert_eq!(q.durability, Durability::Volatile);
         }
+        assert!(reliable(&TF_STATIC) && depth(&TF_STATIC) == Some(100));
+        assert_eq!(TF_STATIC.durability, Durability::TransientLocal);
     }
 }
