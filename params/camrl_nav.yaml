@@ -38,6 +38,8 @@
     enable_stamped_cmd_vel: false
     odom_frame: odom
     base_frame: base_link
+    # Humans and goals in other frames go through /tf; a transform older than this stops.
+    transform_tolerance: 0.2
     publish_markers: true
     diagnostics_period: 1.0
     use_sim_time: false

@@ -346,6 +346,130 @@ async fn commanding_into_an_unmatched_cmd_vel_is_reported() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn humans_in_base_link_and_a_goal_in_map_go_through_tf_and_a_stalled_tf_stops() {
+    use camrl::ros::msgs::geometry_msgs::{Quaternion, Transform, TransformStamped, Vector3};
+    use camrl::ros::msgs::tf2_msgs::TFMessage;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    const DOMAIN: u16 = 112;
+    let mut rig = Rig::start(DOMAIN, &fast(&[("diagnostics_period", d(0.0))]));
+    let cmds = rig.cmd_vel();
+    let diags = rig.diagnostics();
+    let markers = rig.markers("/camrl_nav/markers");
+    let odom = rig.peer.publisher::<Odometry>("/odom", &qos::SENSOR_DATA);
+    let hum = rig
+        .peer
+        .publisher::<TrackedHumanArray>("/humans", &qos::SENSOR_DATA);
+    let gl = rig
+        .peer
+        .publisher::<PoseStamped>("/goal_pose", &qos::RELIABLE);
+    let tf = rig.peer.publisher::<TFMessage>("/tf", &qos::TF);
+    let tf_static = rig
+        .peer
+        .publisher::<TFMessage>("/tf_static", &qos::TF_STATIC);
+    rig.peer.spin();
+    let edge = |stamp: Time, parent: &str, child: &str, x: f64, yaw: f64| TransformStamped {
+        header: header(stamp, parent),
+        child_frame_id: child.into(),
+        transform: Transform {
+            translation: Vector3::new(x, 0.0, 0.0),
+            rotation: Quaternion::from_yaw(yaw),
+        },
+    };
+    // map → odom: odom's origin at map (1, 0), published once, latched (transient local).
+    let _ = tf_static.publish(TFMessage {
+        transforms: vec![edge(Time::now_system(), "map", "odom", 1.0, 0.0)],
+    });
+    // The robot at odom (0, 0) facing +y; a human 3 m ahead of it, in base_link: odom (0, 3).
+    let scene = Scene {
+        humans: vec![(3.0, 0.0)],
+        ..Scene::crossing()
+    };
+    let tf_on = Arc::new(AtomicBool::new(true));
+    let tf_flag = Arc::clone(&tf_on);
+    let feed = tokio::spawn(async move {
+        let mut k = 0u64;
+        loop {
+            let now = Time::now_system();
+            let yaw = std::f64::consts::FRAC_PI_2;
+            if tf_flag.load(Ordering::Relaxed) {
+                let _ = tf.publish(TFMessage {
+                    transforms: vec![edge(now, "odom", "base_link", 0.0, yaw)],
+                });
+            }
+            if k.is_multiple_of(10) {
+                // The goal, in map: (1, 6) is odom (0, 6); re-sent for discovery.
+                let _ = gl.publish(PoseStamped {
+                    header: header(now, "map"),
+                    ..goal(now, (1.0, 6.0))
+                });
+            }
+            let mut h = humans(now, &scene);
+            h.header.frame_id = "base_link".into();
+            let _ = hum.publish(h);
+            let _ = odom.publish(odometry(now, scene.robot));
+            k += 1;
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    });
+    let t0 = Instant::now();
+    assert!(
+        cmds.wait_since(t0, |c| count_nonzero(c) >= 3).await,
+        "no commands with TF inputs: {:?}",
+        diags.all().last()
+    );
+    let at =
+        |m: &camrl::ros::msgs::visualization_msgs::Marker| (m.pose.position.x, m.pose.position.y);
+    let near = |(x, y): (f64, f64), (a, b): (f64, f64)| (x - a).hypot(y - b) < 1e-6;
+    assert!(
+        markers
+            .wait_since(t0, |m| m.iter().any(|(_, a)| {
+                let goal = a.markers.iter().find(|m| m.ns == "goal").map(at);
+                let human = a.markers.iter().find(|m| m.ns == "humans").map(at);
+                goal.is_some_and(|g| near(g, (0.0, 6.0)))
+                    && human.is_some_and(|h| (h.0 - 0.0).abs() < 0.2 && (h.1 - 3.0).abs() < 0.2)
+            }))
+            .await,
+        "markers not at the transformed goal (0, 6) and human (0, ≈3): {:?}",
+        markers.all().last().map(|(_, a)| a
+            .markers
+            .iter()
+            .map(|m| (m.ns.clone(), at(m)))
+            .collect::<Vec<_>>())
+    );
+    // /tf stalls (inputs go on): one zero, and diagnostics name the frames.
+    tf_on.store(false, Ordering::Relaxed);
+    let stalled = Instant::now();
+    tokio::time::sleep(Duration::from_millis(1000)).await;
+    let after = cmds.since(stalled);
+    assert_eq!(
+        after.iter().filter(|(_, t)| is_zero(t)).count(),
+        1,
+        "{after:?}"
+    );
+    assert!(after.last().is_some_and(|(_, t)| is_zero(t)), "{after:?}");
+    assert!(
+        diags.since(stalled).iter().any(|(_, a)| {
+            let m = &a.status[0].message;
+            a.status[0].level == DiagnosticStatus::ERROR
+                && m.contains("from `base_link` to `odom`")
+                && m.contains("too old")
+        }),
+        "no diagnostics naming the frames: {:?}",
+        diags.since(stalled).last()
+    );
+    // /tf resumes: commands resume.
+    tf_on.store(true, Ordering::Relaxed);
+    let resumed = Instant::now();
+    assert!(
+        cmds.wait_since(resumed, |c| count_nonzero(c) >= 2).await,
+        "no resume after /tf returned"
+    );
+    feed.abort();
+    rig.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn stamped_cmd_vel_carries_the_base_frame_and_the_decision_time() {
     const DOMAIN: u16 = 103;
     let mut rig = Rig::start(DOMAIN, &fast(&[("enable_stamped_cmd_vel", b(true))]));

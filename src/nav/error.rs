@@ -79,6 +79,19 @@ pub enum NavError {
     /// The policy's velocity, or the limited command, was NaN or infinite.
     #[error("non-finite command")]
     NonFiniteCommand,
+    /// An input is in another frame than odom and the transform between the two is
+    /// missing or too old (the caller's TF lookup failed; the core plans in odom only).
+    #[error("cannot transform {input} from `{from}` to `{to}`: {reason}")]
+    TransformUnavailable {
+        /// Which input.
+        input: InputKind,
+        /// The input's frame.
+        from: String,
+        /// The frame it is needed in (odom).
+        to: String,
+        /// Why the lookup failed (it names the edge).
+        reason: String,
+    },
 }
 
 impl NavError {
@@ -93,6 +106,7 @@ impl NavError {
             NavError::GoalReached => "goal_reached",
             NavError::PolicyFailed(_) => "policy_failed",
             NavError::NonFiniteCommand => "non_finite_command",
+            NavError::TransformUnavailable { .. } => "transform_unavailable",
         }
     }
 }

@@ -215,6 +215,41 @@ impl Navigator {
         checked
     }
 
+    /// Moves the stored goal to `(x, y)` (odom frame, m) without starting a new episode or
+    /// refreshing its age: the goal is fixed in another frame (e.g. `map`) that moves relative
+    /// to odom, and is re-transformed every decision. `false` (nothing changed) when there is
+    /// no valid goal or a value is not finite.
+    pub fn move_goal(&mut self, x: f64, y: f64) -> bool {
+        let (Some(goal), Some(times)) = (self.goal.value().copied(), self.goal.times()) else {
+            return false;
+        };
+        if !(x.is_finite() && y.is_finite()) {
+            return false;
+        }
+        self.goal.store(Ok(GoalInput { x, y, ..goal }), times);
+        true
+    }
+
+    /// Marks `input` unusable with `error` (e.g. [`NavError::TransformUnavailable`]), as an
+    /// invalid message stamped `stamp` and received at `received` (s) would: planning stops
+    /// until a valid message of that input is stored.
+    pub fn invalidate(&mut self, input: InputKind, error: NavError, stamp: f64, received: f64) {
+        let times = InputTimes { stamp, received };
+        match input {
+            InputKind::Odom => self.odom.store(Err(error), times),
+            InputKind::Humans => self.humans.store(Err(error), times),
+            InputKind::Goal => {
+                self.reached = false;
+                self.goal.store(Err(error), times);
+            }
+        }
+    }
+
+    /// The stored valid goal (odom frame), however old.
+    pub fn goal(&self) -> Option<&GoalInput> {
+        self.goal.value()
+    }
+
     /// Forgets the goal: planning reports [`NavError::MissingInput`] until a new one.
     pub fn clear_goal(&mut self) {
         self.goal.clear();
@@ -698,6 +733,38 @@ mod tests {
         .unwrap();
         assert!(!nav.is_goal_reached());
         assert!(nav.plan(start).is_ok());
+    }
+
+    #[test]
+    fn a_moved_goal_keeps_its_episode_and_an_invalidated_input_stops_until_replaced() {
+        let mut nav = ready(Fixed(Ok(vec2(1.0, 0.0))));
+        assert!(nav.plan(T).is_ok());
+        // The goal's frame drifted: the goal moves within the episode, its age stays.
+        assert!(nav.move_goal(0.1, 0.0));
+        assert_eq!(nav.goal().map(|g| (g.x, g.stamp)), Some((0.1, 1.0)));
+        assert_eq!(nav.plan(T), Err(NavError::GoalReached));
+        assert!(!nav.move_goal(f64::NAN, 0.0));
+        let lost = NavError::TransformUnavailable {
+            input: InputKind::Humans,
+            from: "camera".into(),
+            to: "odom".into(),
+            reason: "no transform".into(),
+        };
+        let mut nav = ready(Fixed(Ok(vec2(1.0, 0.0))));
+        nav.invalidate(InputKind::Humans, lost.clone(), 1.0, 50.0);
+        assert_eq!(nav.plan(T), Err(lost));
+        assert!(nav.humans().is_none());
+        nav.set_humans(
+            HumansInput {
+                stamp: 1.0,
+                humans: vec![],
+            },
+            50.0,
+        )
+        .unwrap();
+        assert!(nav.plan(T).is_ok());
+        nav.invalidate(InputKind::Goal, NavError::GoalReached, 1.0, 50.0);
+        assert!(!nav.move_goal(1.0, 1.0), "no valid goal to move");
     }
 
     #[test]

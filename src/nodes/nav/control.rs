@@ -11,7 +11,10 @@
 //!    steady clock, `control_period`, no drift; a late tick skips missed periods instead of
 //!    bursting); lockstep mode (`tick_on_input`, [`Lockstep`]): wait for the next event only;
 //! 2. an input event goes into the navigator (`set_odom`/`set_humans`/`set_goal`) with its
-//!    steady receive time; a rejected message (wrong frame, undecodable) replaces that input
+//!    steady receive time (humans in another frame than odom are transformed first, through
+//!    the thread's TF buffer, which `/tf` and `/tf_static` feed; a goal in another frame is
+//!    re-transformed at every decision); a rejected message (odometry in a wrong frame,
+//!    undecodable, a missing or too old transform) replaces that input
 //!    with an invalid one, so the navigator stops just as for a NaN;
 //! 3. at a deadline — or, in lockstep, when odometry and humans with the same stamp are both
 //!    in and that stamp was not decided yet — [`Navigator::tick`] runs and its action is
@@ -32,6 +35,7 @@ use std::time::{Duration, Instant};
 
 use ros2_client::{Node, Publisher};
 
+use super::frames::{goal_to_odom, humans_to_odom, FramedGoal};
 use super::outputs::{
     age_value, diagnostic_level, diagnostics_msg, markers_msg, twist_from_command,
     twist_stamped_from_command, DiagnosticsReport, MarkerScene,
@@ -43,8 +47,10 @@ use crate::nav::{
     TickAction, TickOutput, TrackDrops,
 };
 use crate::ros::msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
+use crate::ros::msgs::geometry_msgs::TransformStamped;
 use crate::ros::msgs::geometry_msgs::{Twist, TwistStamped};
 use crate::ros::msgs::visualization_msgs::MarkerArray;
+use crate::ros::TfBuffer;
 use crate::ros::{time_from_secs, RosClock};
 
 /// What the subscription tasks (and the parameter callback) send to the control thread.
@@ -56,14 +62,24 @@ pub(super) enum Event {
         stamp_ns: i64,
         received: f64,
     },
-    /// A converted humans message.
+    /// A converted humans message, positions and velocities in `frame`.
     Humans {
         input: HumansInput,
+        frame: String,
         stamp_ns: i64,
         received: f64,
     },
-    /// A converted goal.
-    Goal { input: GoalInput, received: f64 },
+    /// A converted goal, its position in `frame`.
+    Goal {
+        input: GoalInput,
+        frame: String,
+        received: f64,
+    },
+    /// The transforms of one `/tf` (or, `is_static`, `/tf_static`) message.
+    Transforms {
+        transforms: Vec<TransformStamped>,
+        is_static: bool,
+    },
     /// A message of `input` the node could not use; `stamp_ns` when it decoded.
     Rejected {
         input: InputKind,
@@ -144,6 +160,8 @@ struct Counters {
     commands: u64,
     stops: u64,
     rejected: u64,
+    /// Transforms `TfBuffer::insert` refused.
+    rejected_transforms: u64,
     /// Tracks dropped from humans messages since start, by reason.
     dropped_tracks: TrackDrops,
 }
@@ -168,7 +186,12 @@ pub(super) struct Control {
     humans: Vec<HumanTrack>,
     humans_received: Option<f64>,
     odom: Option<OdomInput>,
-    goal: Option<GoalInput>,
+    /// `/tf` and `/tf_static`, for humans and goals in other frames than odom.
+    tf: TfBuffer,
+    /// The goal in its own frame when that is not odom (re-transformed every decision), and
+    /// whether the navigator holds it (false until a transform succeeded, and after a failed
+    /// one).
+    framed_goal: Option<(FramedGoal, bool)>,
     /// Per input (odom, humans, goal): why the node rejected its newest message.
     rejections: [Option<String>; 3],
     lockstep: Lockstep,
@@ -223,7 +246,8 @@ impl Control {
             humans: Vec::new(),
             humans_received: None,
             odom: None,
-            goal: None,
+            tf: TfBuffer::new(),
+            framed_goal: None,
             rejections: [None, None, None],
             lockstep: Lockstep::default(),
             counters: Counters::default(),
@@ -367,14 +391,26 @@ impl Control {
             }
             Event::Humans {
                 input,
+                frame,
                 stamp_ns,
                 received,
             } => {
                 self.rejections[slot(InputKind::Humans)] = None;
                 self.humans_received = Some(received);
-                match self.nav.set_humans(input, received) {
-                    Ok(drops) => self.count_drops(&drops),
-                    Err(e) => self.count_invalid("invalid_humans", &e.to_string()),
+                let input = if self.is_odom_frame(&frame) {
+                    Ok(input)
+                } else {
+                    let tolerance = self.config.transform_tolerance;
+                    humans_to_odom(&self.tf, &input, &frame, &self.config.odom_frame, tolerance)
+                        .map_err(|e| (e, input.stamp))
+                };
+                match input.map(|h| self.nav.set_humans(h, received)) {
+                    Ok(Ok(drops)) => self.count_drops(&drops),
+                    Ok(Err(e)) => self.count_invalid("invalid_humans", &e.to_string()),
+                    Err((e, stamp)) => {
+                        self.count_invalid("humans_transform", &e.to_string());
+                        self.nav.invalidate(InputKind::Humans, e, stamp, received);
+                    }
                 }
                 // The tracks as the navigator keeps them (bad ones dropped): the markers'.
                 self.humans.clear();
@@ -383,14 +419,43 @@ impl Control {
                 }
                 self.after_pair_input(PairInput::Humans, stamp_ns);
             }
-            Event::Goal { input, received } => {
+            Event::Goal {
+                input,
+                frame,
+                received,
+            } => {
                 self.rejections[slot(InputKind::Goal)] = None;
-                self.goal = Some(input);
-                if let Err(e) = self.nav.set_goal(input, received) {
-                    self.count_invalid("invalid_goal", &e.to_string());
+                if self.is_odom_frame(&frame) {
+                    self.framed_goal = None;
+                    if let Err(e) = self.nav.set_goal(input, received) {
+                        self.count_invalid("invalid_goal", &e.to_string());
+                    }
+                } else {
+                    // Transformed at the next decision, and at every one after it.
+                    let goal = FramedGoal {
+                        goal: input,
+                        frame,
+                        received,
+                    };
+                    self.framed_goal = Some((goal, false));
                 }
                 if let Some(stamp_ns) = self.lockstep.release() {
                     self.tick_pair(stamp_ns);
+                }
+            }
+            Event::Transforms {
+                transforms,
+                is_static,
+            } => {
+                let refused = self.tf.insert_msgs(&transforms, is_static);
+                self.counters.rejected_transforms += refused.len() as u64;
+                if let Some(e) = refused.first() {
+                    if let Some(n) = self.throttle.allow("invalid_transform") {
+                        log::warn!(
+                            "camrl_nav: {} transform(s) refused: {e} ({n} similar suppressed)",
+                            refused.len()
+                        );
+                    }
                 }
             }
             Event::Rejected {
@@ -455,7 +520,7 @@ impl Control {
                 self.nav.set_humans(invalid, received).map(|_| ())
             }
             InputKind::Goal => {
-                self.goal = None;
+                self.framed_goal = None;
                 let invalid = GoalInput {
                     stamp: f64::NAN,
                     x: f64::NAN,
@@ -507,8 +572,48 @@ impl Control {
         });
     }
 
+    /// Whether `frame` is the odom frame (an empty frame id counts as the default frame).
+    fn is_odom_frame(&self, frame: &str) -> bool {
+        let frame = frame.strip_prefix('/').unwrap_or(frame);
+        frame.is_empty() || frame == self.config.odom_frame
+    }
+
+    /// Re-transforms a goal held in another frame into odom for the decision at `now`: moved
+    /// within its episode while the navigator holds it, handed over anew after a failure, or
+    /// marked unusable (the robot stops) while the transform is missing or too old.
+    fn refresh_goal(&mut self, now: NavTime) {
+        let Some((goal, held)) = &mut self.framed_goal else {
+            return;
+        };
+        let tolerance = self.config.transform_tolerance;
+        match goal_to_odom(
+            &self.tf,
+            goal,
+            &self.config.odom_frame,
+            now.stamp,
+            tolerance,
+        ) {
+            Ok(p) => {
+                if !(*held && self.nav.move_goal(p.x, p.y)) {
+                    let input = GoalInput {
+                        x: p.x,
+                        y: p.y,
+                        ..goal.goal
+                    };
+                    *held = self.nav.set_goal(input, goal.received).is_ok();
+                }
+            }
+            Err(e) => {
+                *held = false;
+                let (stamp, received) = (goal.goal.stamp, goal.received);
+                self.nav.invalidate(InputKind::Goal, e, stamp, received);
+            }
+        }
+    }
+
     /// One decision and its publications.
     fn tick(&mut self, now: NavTime) {
+        self.refresh_goal(now);
         let out = self.nav.tick(now);
         self.counters.decisions += 1;
         self.planning_ms_max = self.planning_ms_max.max(out.planning_ms);
@@ -567,7 +672,8 @@ impl Control {
             attention: &out.attention,
             velocity_odom: out.velocity_odom,
             goal: self
-                .goal
+                .nav
+                .goal()
                 .map(|g| (g.position_odom(), self.config.nav.goal_tolerance)),
         };
         if let Err(e) = self.outputs.markers.publish(markers_msg(&scene)) {
@@ -641,6 +747,10 @@ impl Control {
             kv("commands", self.counters.commands.to_string()),
             kv("stops", self.counters.stops.to_string()),
             kv("rejected_messages", self.counters.rejected.to_string()),
+            kv(
+                "rejected_transforms",
+                self.counters.rejected_transforms.to_string(),
+            ),
             kv(
                 "dropped_tracks_invalid",
                 self.counters.dropped_tracks.invalid.to_string(),

@@ -9,8 +9,10 @@
 //!    parameter; a NaN or infinite radius is passed on, and the navigator drops the track;
 //! 4. `TrackedHuman.confidence` and `Person.reliability` are the track's confidence,
 //!    `TrackedHuman.is_occluded` its occlusion (thresholds: `NavConfig`);
-//! 5. an empty `frame_id` is accepted as the default frame; any other frame than the node's
-//!    `odom_frame` is rejected (no TF lookup).
+//! 5. the conversions keep the message's frame: humans and goals in another frame than
+//!    `odom_frame` are transformed by the node (`frames.rs`); odometry must be in
+//!    `odom_frame` / `base_frame` ([`check_frame`]: an empty `frame_id` is accepted as the
+//!    default frame), because it defines them.
 
 use crate::geometry::Vec2;
 use crate::nav::{GoalInput, HumanTrack, HumansInput, OdomInput};
@@ -25,7 +27,7 @@ use crate::ros::secs_from_time;
 #[non_exhaustive]
 pub enum ConvertError {
     /// The message is expressed in another frame than the one the consumer works in.
-    #[error("{what} is in frame `{got}`, expected `{expected}` (no TF lookup is done)")]
+    #[error("{what} is in frame `{got}`, expected `{expected}`")]
     WrongFrame {
         /// Which input (`humans`, `odom`, `goal_pose`, …).
         what: &'static str,

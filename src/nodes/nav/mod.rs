@@ -21,6 +21,7 @@
 //! and ticks the same [`crate::nav::Navigator`] on the same schedule, on the bag's log time.
 
 mod control;
+mod frames;
 mod inputs;
 mod node;
 mod outputs;
@@ -28,6 +29,7 @@ mod params;
 mod replay;
 mod schedule;
 
+pub use frames::{goal_to_odom, humans_to_odom, FramedGoal};
 pub use inputs::{
     check_frame, goal_input, humans_input, odom_input, people_input, person_id, ConvertError,
 };

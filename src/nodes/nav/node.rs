@@ -10,6 +10,7 @@
 //! | `odom` | `nav_msgs/Odometry` | best effort, keep last 5 | in |
 //! | `goal_pose` | `geometry_msgs/PoseStamped` | reliable, keep last 10 | in |
 //! | `/clock` (`use_sim_time`) | `rosgraph_msgs/Clock` | best effort, keep last 1 | in |
+//! | `/tf`, `/tf_static` | `tf2_msgs/TFMessage` | reliable, keep last 100 (`/tf_static` transient local) | in |
 //! | `cmd_vel` | `geometry_msgs/Twist`, or `TwistStamped` (`enable_stamped_cmd_vel`) | reliable, keep last 1 | out |
 //! | `~/markers` (`publish_markers`) | `visualization_msgs/MarkerArray` | reliable, keep last 10 | out |
 //! | `/diagnostics` | `diagnostic_msgs/DiagnosticArray` | reliable, keep last 10 | out |
@@ -24,8 +25,10 @@
 //!    the current tokio runtime, and the control thread (`control.rs`) takes the
 //!    navigator and the publishers;
 //! 4. each subscription task converts its message (`inputs.rs`), checks the frame, stamps the
-//!    steady receive time and hands it over without blocking; undecodable messages and wrong
-//!    frames become rejections (the robot stops);
+//!    steady receive time and hands it over without blocking; undecodable messages and
+//!    odometry in a wrong frame become rejections (the robot stops); humans and goals in
+//!    other frames are transformed by the control thread (`frames.rs`, its TF buffer fed
+//!    by `/tf` and `/tf_static`);
 //! 5. [`NavNode::shutdown`] stops the tasks and the thread (which publishes a final zero
 //!    `cmd_vel`), waits [`FINAL_ZERO_LINGER`], drops the node and awaits the spinner; the
 //!    caller drops the context last.
@@ -52,6 +55,7 @@ use crate::ros::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::ros::msgs::geometry_msgs::{PoseStamped, Twist, TwistStamped};
 use crate::ros::msgs::nav_msgs::Odometry;
 use crate::ros::msgs::people_msgs::People;
+use crate::ros::msgs::tf2_msgs::TFMessage;
 use crate::ros::msgs::visualization_msgs::MarkerArray;
 use crate::ros::startup::NodeSetup;
 use crate::ros::{
@@ -152,6 +156,10 @@ pub struct NavTopics {
     pub markers: TopicName,
     /// `/diagnostics`.
     pub diagnostics: TopicName,
+    /// `/tf`.
+    pub tf: TopicName,
+    /// `/tf_static`.
+    pub tf_static: TopicName,
 }
 
 impl NavTopics {
@@ -165,6 +173,8 @@ impl NavTopics {
             cmd_vel: names.resolve("cmd_vel")?,
             markers: names.resolve("~/markers")?,
             diagnostics: names.resolve("/diagnostics")?,
+            tf: names.resolve("/tf")?,
+            tf_static: names.resolve("/tf_static")?,
         })
     }
 }
@@ -369,18 +379,44 @@ impl NavNode {
                     &topics.humans,
                     &qos::SENSOR_DATA,
                 )?;
-                runtime.spawn(inputs.clone().run(sub, InputKind::Humans, humans_event))
+                runtime.spawn(inputs.clone().run(
+                    sub,
+                    Stream::Input(InputKind::Humans),
+                    humans_event,
+                ))
             }
             InputFormat::People => {
                 let sub =
                     create_subscription::<People>(&mut node, &topics.humans, &qos::SENSOR_DATA)?;
-                runtime.spawn(inputs.clone().run(sub, InputKind::Humans, people_event))
+                runtime.spawn(inputs.clone().run(
+                    sub,
+                    Stream::Input(InputKind::Humans),
+                    people_event,
+                ))
             }
         });
         let sub = create_subscription::<Odometry>(&mut node, &topics.odom, &qos::SENSOR_DATA)?;
-        tasks.push(runtime.spawn(inputs.clone().run(sub, InputKind::Odom, odom_event)));
+        tasks.push(
+            runtime.spawn(
+                inputs
+                    .clone()
+                    .run(sub, Stream::Input(InputKind::Odom), odom_event),
+            ),
+        );
         let sub = create_subscription::<PoseStamped>(&mut node, &topics.goal_pose, &qos::RELIABLE)?;
-        tasks.push(runtime.spawn(inputs.run(sub, InputKind::Goal, goal_event)));
+        tasks.push(
+            runtime.spawn(
+                inputs
+                    .clone()
+                    .run(sub, Stream::Input(InputKind::Goal), goal_event),
+            ),
+        );
+        // TF: an undecodable message is logged; refused transforms are counted by the
+        // control thread. Neither stops the robot by itself: a lookup that needs them does.
+        let sub = create_subscription::<TFMessage>(&mut node, &topics.tf, &qos::TF)?;
+        tasks.push(runtime.spawn(inputs.clone().run(sub, Stream::Tf, tf_event)));
+        let sub = create_subscription::<TFMessage>(&mut node, &topics.tf_static, &qos::TF_STATIC)?;
+        tasks.push(runtime.spawn(inputs.run(sub, Stream::Tf, tf_static_event)));
 
         let spinner = node
             .spinner()
@@ -521,10 +557,26 @@ struct Inputs {
 
 type Convert<M> = fn(&Inputs, M, f64) -> Event;
 
+/// What a subscription task feeds: one of the navigator's inputs, or the TF buffer.
+#[derive(Clone, Copy, Debug)]
+enum Stream {
+    Input(InputKind),
+    Tf,
+}
+
+impl std::fmt::Display for Stream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stream::Input(input) => input.fmt(f),
+            Stream::Tf => f.write_str("tf"),
+        }
+    }
+}
+
 impl Inputs {
     /// Takes every message of `sub`, converts it and hands it over, until the subscription
     /// closes or the control thread is gone.
-    async fn run<M>(self, sub: Subscription<M>, input: InputKind, convert: Convert<M>)
+    async fn run<M>(self, sub: Subscription<M>, stream: Stream, convert: Convert<M>)
     where
         M: DeserializeOwned + 'static,
     {
@@ -541,11 +593,20 @@ impl Inputs {
                         // Not a sample: keep a failing reader from spinning.
                         tokio::time::sleep(Duration::from_millis(50)).await;
                     }
-                    Event::Rejected {
-                        input,
-                        reason: format!("undecodable message: {e}"),
-                        stamp_ns: None,
-                        received,
+                    let reason = format!("undecodable message: {e}");
+                    match stream {
+                        Stream::Input(input) => Event::Rejected {
+                            input,
+                            reason,
+                            stamp_ns: None,
+                            received,
+                        },
+                        Stream::Tf => {
+                            if let Some(n) = throttle.allow("undecodable") {
+                                log::warn!("camrl_nav: tf: {reason} ({n} more suppressed)");
+                            }
+                            continue;
+                        }
                     }
                 }
             };
@@ -555,7 +616,7 @@ impl Inputs {
                     self.dropped.fetch_add(1, Ordering::Relaxed);
                     if let Some(n) = throttle.allow("queue_full") {
                         log::warn!(
-                            "camrl_nav: control thread behind, {input} message dropped ({n} more suppressed)"
+                            "camrl_nav: control thread behind, {stream} message dropped ({n} more suppressed)"
                         );
                     }
                 }
@@ -574,27 +635,37 @@ impl Inputs {
     }
 }
 
-fn humans_event(inputs: &Inputs, msg: TrackedHumanArray, received: f64) -> Event {
-    let stamp_ns = msg.header.stamp.to_nanos();
-    match check_frame("humans", &msg.header.frame_id, &inputs.odom_frame) {
-        Ok(()) => Event::Humans {
-            input: humans_input(&msg),
-            stamp_ns,
-            received,
-        },
-        Err(e) => Inputs::rejected(InputKind::Humans, e.to_string(), stamp_ns, received),
+// Humans and goals may be in any frame: the control thread transforms them (`frames.rs`).
+
+fn humans_event(_: &Inputs, msg: TrackedHumanArray, received: f64) -> Event {
+    Event::Humans {
+        input: humans_input(&msg),
+        stamp_ns: msg.header.stamp.to_nanos(),
+        frame: msg.header.frame_id,
+        received,
     }
 }
 
-fn people_event(inputs: &Inputs, msg: People, received: f64) -> Event {
-    let stamp_ns = msg.header.stamp.to_nanos();
-    match check_frame("people", &msg.header.frame_id, &inputs.odom_frame) {
-        Ok(()) => Event::Humans {
-            input: people_input(&msg),
-            stamp_ns,
-            received,
-        },
-        Err(e) => Inputs::rejected(InputKind::Humans, e.to_string(), stamp_ns, received),
+fn people_event(_: &Inputs, msg: People, received: f64) -> Event {
+    Event::Humans {
+        input: people_input(&msg),
+        stamp_ns: msg.header.stamp.to_nanos(),
+        frame: msg.header.frame_id,
+        received,
+    }
+}
+
+fn tf_event(_: &Inputs, msg: TFMessage, _: f64) -> Event {
+    Event::Transforms {
+        transforms: msg.transforms,
+        is_static: false,
+    }
+}
+
+fn tf_static_event(_: &Inputs, msg: TFMessage, _: f64) -> Event {
+    Event::Transforms {
+        transforms: msg.transforms,
+        is_static: true,
     }
 }
 
@@ -612,18 +683,11 @@ fn odom_event(inputs: &Inputs, msg: Odometry, received: f64) -> Event {
     }
 }
 
-fn goal_event(inputs: &Inputs, msg: PoseStamped, received: f64) -> Event {
-    match check_frame("goal_pose", &msg.header.frame_id, &inputs.odom_frame) {
-        Ok(()) => Event::Goal {
-            input: goal_input(&msg),
-            received,
-        },
-        Err(e) => Inputs::rejected(
-            InputKind::Goal,
-            e.to_string(),
-            msg.header.stamp.to_nanos(),
-            received,
-        ),
+fn goal_event(_: &Inputs, msg: PoseStamped, received: f64) -> Event {
+    Event::Goal {
+        input: goal_input(&msg),
+        frame: msg.header.frame_id,
+        received,
     }
 }
 

@@ -77,7 +77,7 @@ use ParamSpec as P;
 const D: NavConfig = NavConfig::DEFAULT;
 
 #[rustfmt::skip]
-const ROWS: [NavParam; 24] = [
+const ROWS: [NavParam; 25] = [
     parsed(P::string("policy", "learned",
         "`learned`: the value network of `model_path` in a one-step lookahead; `orca`: RVO2's ORCA (no model; tests, baselines).")),
     parsed(P::string("model_path", "models/cam_rl.safetensors",
@@ -133,9 +133,12 @@ const ROWS: [NavParam; 24] = [
         "Publish `cmd_vel` as geometry_msgs/TwistStamped (frame `base_frame`, stamp = decision time) instead of Twist."),
         Apply::Bool(|c, v| c.enable_stamped_cmd_vel = v)),
     parsed(P::string("odom_frame", "odom",
-        "Fixed frame of odometry, humans and goal (messages in another non-empty frame are rejected: no TF lookup); frame of the markers.")),
+        "Fixed frame the robot plans in: odometry's frame, the markers' frame. Humans and goals in another frame are transformed into it through `/tf` and `/tf_static`.")),
     parsed(P::string("base_frame", "base_link",
         "Robot body frame: `child_frame_id` of odometry, frame of `cmd_vel`.")),
+    to(P::double("transform_tolerance", 0.2,
+        "How far, s, a lookup time may lie beyond the newest transform of a `/tf` edge (which is then used, not extrapolated); further, or a missing transform, stops the robot naming the frames.").in_range(Range::closed(0.0, 10.0)).dynamic(),
+        Apply::Double(|c, v| c.transform_tolerance = v)),
     to(P::bool("publish_markers", true,
         "Publish `~/markers` (visualization_msgs/MarkerArray: humans by attention, chosen velocity, goal, robot).").dynamic(),
         Apply::Bool(|c, v| c.publish_markers = v)),
@@ -200,6 +203,8 @@ pub struct NavNodeConfig {
     pub odom_frame: String,
     /// `base_frame`.
     pub base_frame: String,
+    /// `transform_tolerance`, s.
+    pub transform_tolerance: f64,
     /// `publish_markers`.
     pub publish_markers: bool,
     /// `diagnostics_period`, s (`0`: every decision).
@@ -342,6 +347,7 @@ impl TryFrom<&ParamSet> for NavNodeConfig {
             enable_stamped_cmd_vel: false,
             odom_frame,
             base_frame,
+            transform_tolerance: 0.0,
             publish_markers: false,
             diagnostics_period: 0.0,
             use_sim_time: false,
