@@ -43,6 +43,7 @@ mod params;
 mod participant;
 pub mod qos;
 mod ros_args;
+pub mod rosout;
 pub mod startup;
 pub mod tf;
 

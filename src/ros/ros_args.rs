@@ -94,12 +94,13 @@ pub struct RosArgs {
     pub params_files: Vec<PathBuf>,
     /// `--log-level` values as given (`debug` or `logger:=debug`).
     pub log_levels: Vec<String>,
+    /// `--disable-rosout-logs` (the last of it and `--enable-rosout-logs` wins; rcl's
+    /// default: records go to `/rosout`).
+    pub disable_rosout: bool,
 }
 
-/// The rcl logging switches, accepted and ignored.
+/// The rcl logging switches, accepted and ignored (the rosout ones are not ignored).
 const IGNORED_SWITCHES: &[&str] = &[
-    "--enable-rosout-logs",
-    "--disable-rosout-logs",
     "--enable-stdout-logs",
     "--disable-stdout-logs",
     "--enable-external-lib-logs",
@@ -137,6 +138,8 @@ impl RosArgs {
                 "-p" | "--param" => args.push_param(&value(&arg)?)?,
                 "--params-file" => args.params_files.push(PathBuf::from(value(&arg)?)),
                 "--log-level" => args.log_levels.push(value(&arg)?),
+                "--enable-rosout-logs" => args.disable_rosout = false,
+                "--disable-rosout-logs" => args.disable_rosout = true,
                 s if IGNORED_SWITCHES.contains(&s) => {}
                 s if s.starts_with('-') => {
                     return Err(RosArgsError::UnknownFlag { flag: arg });
@@ -267,6 +270,12 @@ mod tests {
         )
         .expect("args");
         assert_eq!(args.program_args, ["nav"]);
+        assert!(args.disable_rosout);
+        assert!(
+            !parse("nav --ros-args --disable-rosout-logs --enable-rosout-logs")
+                .expect("args")
+                .disable_rosout
+        );
         assert_eq!(args.remaps[0].to_string(), "cmd_vel:=/base/cmd_vel");
         assert_eq!(args.remaps[1].node.as_deref(), Some("nav"));
         assert_eq!(

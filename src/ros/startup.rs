@@ -3,7 +3,8 @@
 //!
 //! Owns: `ROS_DISTRO`'s default, the split of argv into the program's and the ROS arguments,
 //! the program's own flags ([`NodeFlags`], clap: `--print-params`, `--print-param-table`,
-//! `--help`, `--version`), the logger (`--log-level`), the start-up log of every parameter,
+//! `--help`, `--version`), the logger (`--log-level`; records also go to `/rosout` once a
+//! node attaches, `super::rosout`), the start-up log of every parameter,
 //! the tokio runtime, waiting for SIGINT/SIGTERM, and the [`Failure`] → exit status map.
 //! Does not own any node: a node plugs in through [`NodeSetup`].
 //!
@@ -157,7 +158,12 @@ fn init_logger(node: &str, levels: &[String]) {
             Some(module) => builder.filter_module(module, level),
         };
     }
-    builder.init();
+    let logger = builder.build();
+    let max = logger.filter();
+    // Every record to the terminal; the program's own also to `/rosout` once a node attaches.
+    if log::set_boxed_logger(Box::new(super::rosout::RosoutLogger::new(logger))).is_ok() {
+        log::set_max_level(max);
+    }
 }
 
 /// A multi-threaded tokio runtime with `workers` threads (timers and I/O enabled): the

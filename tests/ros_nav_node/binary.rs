@@ -103,6 +103,31 @@ async fn the_binary_sends_a_final_zero_on_sigint() {
     signal_while_driving("INT", 110, "/robot2", "/robot2/cmd_vel").await;
 }
 
+/// `rcl_interfaces/msg/Log`, as `/rosout` carries it: the test's own mirror.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct RosoutLog {
+    stamp: camrl::ros::msgs::builtin_interfaces::Time,
+    level: u8,
+    name: String,
+    msg: String,
+    file: String,
+    function: String,
+    line: u32,
+}
+
+impl ros2_client::Message for RosoutLog {}
+
+impl camrl::ros::RosMessage for RosoutLog {
+    const PACKAGE: &'static str = "rcl_interfaces";
+    const NAME: &'static str = "Log";
+    fn own_definition() -> &'static str {
+        ""
+    }
+    fn definition() -> &'static str {
+        ""
+    }
+}
+
 /// Runs the binary in `ns` (`cmd_vel` remapped to `cmd_topic` unless that is the default),
 /// feeds it until it commands, sends `SIG<signal>` while still feeding, and checks: a clean
 /// exit (status 0), and a zero `cmd_vel` after the signal — the node's last word, although its
@@ -149,6 +174,7 @@ async fn signal_while_driving(signal: &str, domain: u16, ns: &str, cmd_topic: &s
     let markers = Collected::start(
         peer.subscription::<MarkerArray>(&format!("{ns}/camrl_nav/markers"), &qos::RELIABLE),
     );
+    let rosout = Collected::start(peer.subscription::<RosoutLog>("/rosout", &qos::RELIABLE));
     let feeder = Feeder::start(&mut peer, ns, Scene::crossing());
     peer.spin();
     let t0 = Instant::now();
@@ -212,6 +238,24 @@ async fn signal_while_driving(signal: &str, domain: u16, ns: &str, cmd_topic: &s
     );
     assert!(log.contains(&format!("SIG{signal}")), "{log}");
     assert!(log.contains("final zero cmd_vel sent"), "{log}");
+    // The node's own records reach /rosout too (rcl's default), named as rclcpp names them.
+    let logger = format!("{}.camrl_nav", ns.trim_start_matches('/'));
+    let on_rosout = rosout
+        .wait_since(t0, |r| {
+            r.iter().any(|(_, l)| {
+                l.name == logger && l.level == 20 && l.msg.contains("final zero cmd_vel sent")
+            })
+        })
+        .await;
+    assert!(
+        on_rosout,
+        "no INFO record of {logger} on /rosout: {:?}",
+        rosout
+            .all()
+            .iter()
+            .map(|(_, l)| (&l.name, l.level, &l.msg))
+            .collect::<Vec<_>>()
+    );
     peer.shutdown().await;
 }
 

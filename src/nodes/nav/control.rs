@@ -150,6 +150,10 @@ impl LogThrottle {
     }
 }
 
+/// How many times the final zero `cmd_vel` is published at shutdown, and how far apart.
+const FINAL_ZERO_REPEATS: usize = 3;
+const FINAL_ZERO_INTERVAL: Duration = Duration::from_millis(50);
+
 /// How often a repeated failure is logged.
 pub(super) const LOG_PERIOD: Duration = Duration::from_secs(5);
 
@@ -268,17 +272,24 @@ impl Control {
         u64::try_from(self.epoch.elapsed().as_nanos()).unwrap_or(u64::MAX)
     }
 
-    /// Runs until [`Event::Shutdown`] or until every sender is gone, then publishes one
-    /// final zero `cmd_vel` (SIGINT, SIGTERM, node dropped): whatever the robot was doing,
-    /// the base is told to stop before the node leaves.
+    /// Runs until [`Event::Shutdown`] or until every sender is gone, then publishes a final
+    /// zero `cmd_vel` (SIGINT, SIGTERM, node dropped; three times, 50 ms apart): whatever
+    /// the robot was doing, the base is told to stop before the node leaves.
     pub fn run(mut self, events: Receiver<Event>) {
         if self.config.tick_on_input {
             self.run_lockstep(&events);
         } else {
             self.run_timer(&events);
         }
-        let stamp = self.clock.now().as_secs_f64();
-        self.publish_cmd(&Command::zero(stamp));
+        // Repeated: a zero twice is harmless, and ros2-client cannot wait for the reader's
+        // acknowledgment (a sample lost now would never be resent once the writer is gone).
+        for k in 0..FINAL_ZERO_REPEATS {
+            if k > 0 {
+                std::thread::sleep(FINAL_ZERO_INTERVAL);
+            }
+            let stamp = self.clock.now().as_secs_f64();
+            self.publish_cmd(&Command::zero(stamp));
+        }
         log::info!(
             "camrl_nav: final zero cmd_vel sent on {} ({} matched subscriber(s))",
             self.outputs.cmd_vel_topic,

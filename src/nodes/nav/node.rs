@@ -57,6 +57,7 @@ use crate::ros::msgs::nav_msgs::Odometry;
 use crate::ros::msgs::people_msgs::People;
 use crate::ros::msgs::tf2_msgs::TFMessage;
 use crate::ros::msgs::visualization_msgs::MarkerArray;
+use crate::ros::rosout;
 use crate::ros::startup::NodeSetup;
 use crate::ros::{
     create_clock_subscription, create_publisher, create_subscription, follow_clock, new_node, qos,
@@ -190,6 +191,9 @@ pub struct NavNodeSetup {
     pub params: ParamSet,
     /// The validated configuration of `params`.
     pub config: NavNodeConfig,
+    /// Publish this program's log records on `/rosout` (rcl's default; off with
+    /// `--disable-rosout-logs`, and for in-process nodes, which have no such logger).
+    pub rosout: bool,
 }
 
 impl NavNodeSetup {
@@ -203,7 +207,9 @@ impl NavNodeSetup {
             &args.params_files,
             &args.params,
         )?;
-        Self::new(args.name_resolver(identity), params)
+        let mut setup = Self::new(args.name_resolver(identity), params)?;
+        setup.rosout = !args.disable_rosout;
+        Ok(setup)
     }
 
     /// From a resolver (identity and remapping) and a parameter set of [`NAV_PARAMS`].
@@ -214,6 +220,7 @@ impl NavNodeSetup {
             topics: NavTopics::resolve(&names, config.input_format)?,
             params,
             config,
+            rosout: false,
         })
     }
 
@@ -334,12 +341,18 @@ impl NavNode {
         let config = setup.config.clone();
         let nav = Navigator::new(config.nav.clone(), policy)?;
         let (tx, rx) = sync_channel(EVENT_QUEUE);
-        let options = NodeOptions::new().enable_rosout(false);
+        let options = NodeOptions::new().enable_rosout(setup.rosout);
         let options = setup
             .params
             .declare_on(options)
             .parameter_set_action(parameter_action(setup.params.clone(), tx.clone()));
         let mut node = new_node(context, &setup.identity, options)?;
+        if setup.rosout {
+            rosout::attach(
+                &setup.identity.fully_qualified_name(),
+                node.logging_handle(),
+            );
+        }
         let topics = &setup.topics;
         let cmd_vel = if config.enable_stamped_cmd_vel {
             CmdVelPublisher::Stamped(create_publisher::<TwistStamped>(
@@ -500,6 +513,7 @@ impl NavNode {
         // The control thread sent its final zero `cmd_vel`; a reliable writer can repeat a
         // lost sample only while it exists.
         tokio::time::sleep(FINAL_ZERO_LINGER).await;
+        rosout::detach(&self.setup.identity.fully_qualified_name());
         drop(self.node.take());
         if let Some(spinner) = self.spinner.take() {
             if tokio::time::timeout(Duration::from_secs(2), spinner)
@@ -514,6 +528,7 @@ impl NavNode {
 
 impl Drop for NavNode {
     fn drop(&mut self) {
+        rosout::detach(&self.setup.identity.fully_qualified_name());
         for task in &self.tasks {
             task.abort();
         }
