@@ -363,7 +363,8 @@ async fn humans_in_base_link_and_a_goal_in_map_go_through_tf_and_a_stalled_tf_st
     let gl = rig
         .peer
         .publisher::<PoseStamped>("/goal_pose", &qos::RELIABLE);
-    let tf = rig.peer.publisher::<TFMessage>("/tf", &qos::TF);
+    // A best-effort broadcaster (some drivers): the node's best-effort `/tf` reader matches it.
+    let tf = rig.peer.publisher::<TFMessage>("/tf", &qos::SENSOR_DATA);
     let tf_static = rig
         .peer
         .publisher::<TFMessage>("/tf_static", &qos::TF_STATIC);

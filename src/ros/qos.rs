@@ -10,6 +10,7 @@
 //! | [`RELIABLE`] | reliable | keep last 10 | `goal_pose`, `~/markers`, `/diagnostics` |
 //! | [`TF`] | reliable | keep last 100 | `/tf` (tf2's depth) |
 //! | [`TF_STATIC`] | reliable, transient local | keep last 100 | `/tf_static` (latched, as tf2's static broadcaster) |
+//! | [`TF_LISTENER`] | best effort | keep last 100 | the `/tf` subscription: matches reliable and best-effort broadcasters |
 //! | [`CLOCK`] | best effort | keep last 1 | `/clock` (rclcpp's clock QoS) |
 //!
 //! All but [`TF_STATIC`] are volatile. Matching rules to keep in mind: a best-effort subscription matches
@@ -37,6 +38,12 @@ pub const TF: QosProfile =
 /// once; a transient-local subscription also gets those sent before it joined.
 pub const TF_STATIC: QosProfile = TF.durability(ros2_client::qos::Durability::TransientLocal);
 
+/// Best effort, keep last 100: the `/tf` subscription. tf2_ros broadcasts reliably, some
+/// robot drivers best effort; a best-effort subscription matches both (a lost sample only
+/// widens an interpolation interval).
+pub const TF_LISTENER: QosProfile =
+    QosProfile::subscription_default().history(History::KeepLast { depth: 100 });
+
 /// Best effort, keep last 1: `/clock`.
 pub const CLOCK: QosProfile = QosProfile::subscription_default();
 
@@ -60,7 +67,8 @@ mod tests {
         assert!(reliable(&RELIABLE) && depth(&RELIABLE) == Some(10));
         assert!(reliable(&TF) && depth(&TF) == Some(100));
         assert!(!reliable(&CLOCK) && depth(&CLOCK) == Some(1));
-        for q in [SENSOR_DATA, COMMAND, RELIABLE, TF, CLOCK] {
+        assert!(!reliable(&TF_LISTENER) && depth(&TF_LISTENER) == Some(100));
+        for q in [SENSOR_DATA, COMMAND, RELIABLE, TF, TF_LISTENER, CLOCK] {
             assert_eq!(q.durability, Durability::Volatile);
         }
         assert!(reliable(&TF_STATIC) && depth(&TF_STATIC) == Some(100));

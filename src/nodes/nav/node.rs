@@ -10,7 +10,8 @@
 //! | `odom` | `nav_msgs/Odometry` | best effort, keep last 5 | in |
 //! | `goal_pose` | `geometry_msgs/PoseStamped` | reliable, keep last 10 | in |
 //! | `/clock` (`use_sim_time`) | `rosgraph_msgs/Clock` | best effort, keep last 1 | in |
-//! | `/tf`, `/tf_static` | `tf2_msgs/TFMessage` | reliable, keep last 100 (`/tf_static` transient local) | in |
+//! | `/tf` | `tf2_msgs/TFMessage` | best effort, keep last 100 | in |
+//! | `/tf_static` | `tf2_msgs/TFMessage` | reliable, transient local, keep last 100 | in |
 //! | `cmd_vel` | `geometry_msgs/Twist`, or `TwistStamped` (`enable_stamped_cmd_vel`) | reliable, keep last 1 | out |
 //! | `~/markers` (`publish_markers`) | `visualization_msgs/MarkerArray` | reliable, keep last 10 | out |
 //! | `/diagnostics` | `diagnostic_msgs/DiagnosticArray` | reliable, keep last 10 | out |
@@ -426,7 +427,7 @@ impl NavNode {
         );
         // TF: an undecodable message is logged; refused transforms are counted by the
         // control thread. Neither stops the robot by itself: a lookup that needs them does.
-        let sub = create_subscription::<TFMessage>(&mut node, &topics.tf, &qos::TF)?;
+        let sub = create_subscription::<TFMessage>(&mut node, &topics.tf, &qos::TF_LISTENER)?;
         tasks.push(runtime.spawn(inputs.clone().run(sub, Stream::Tf, tf_event)));
         let sub = create_subscription::<TFMessage>(&mut node, &topics.tf_static, &qos::TF_STATIC)?;
         tasks.push(runtime.spawn(inputs.run(sub, Stream::Tf, tf_static_event)));
