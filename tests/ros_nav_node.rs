@@ -23,8 +23,8 @@ use camrl::ros::msgs::std_msgs::Header;
 use camrl::ros::{qos, RosArgs, RosMessage};
 
 use harness::{
-    b, count_nonzero, d, fast, goal, header, humans, is_zero, odometry, s, speed, Collected,
-    Feeder, Rig, Scene, SLACK, WAIT,
+    b, count_nonzero, d, fast, fast_one_shot_goal, goal, header, humans, is_zero, odometry, s,
+    speed, Collected, Feeder, Rig, Scene, SLACK, WAIT,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -128,6 +128,66 @@ async fn reaching_the_goal_sends_one_zero_and_then_nothing() {
     rig.stop().await;
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_goal_sent_once_keeps_the_robot_driving_with_the_default_goal_timeout() {
+    const DOMAIN: u16 = 109;
+    let mut rig = Rig::start(DOMAIN, &fast_one_shot_goal());
+    let cmds = rig.cmd_vel();
+    let diags = rig.diagnostics();
+    // The goal is re-sent only until it is known to have arrived (the first command:
+    // a volatile reliable sample published before matching is lost), then never again.
+    let feeder = Feeder::start(&mut rig.peer, "", Scene::crossing());
+    rig.peer.spin();
+    let t0 = Instant::now();
+    assert!(
+        cmds.wait_since(t0, |c| count_nonzero(c) >= 1).await,
+        "no commands"
+    );
+    feeder.set(Some(Scene {
+        publish_goal: false,
+        ..Scene::crossing()
+    }));
+    let last_goal = Instant::now();
+    // Four times the old 0.5 s default, 13 periods of 0.1 s: a command every period.
+    tokio::time::sleep(Duration::from_millis(2000)).await;
+    let after = cmds.since(last_goal + Duration::from_millis(200));
+    assert!(count_nonzero(&after) >= 10, "{after:?}");
+    assert!(after.iter().all(|(_, t)| !is_zero(t)), "a stop: {after:?}");
+    let goal_age = diags.all().last().and_then(|(_, a)| {
+        a.status[0]
+            .values
+            .iter()
+            .find(|kv| kv.key == "goal_age_s")
+            .and_then(|kv| kv.value.parse::<f64>().ok())
+    });
+    assert!(goal_age.is_some_and(|a| a > 0.5), "goal_age_s {goal_age:?}");
+    let subscribers = diags.all().last().and_then(|(_, a)| {
+        a.status[0]
+            .values
+            .iter()
+            .find(|kv| kv.key == "cmd_vel_subscribers")
+            .map(|kv| kv.value.clone())
+    });
+    assert_eq!(
+        subscribers.as_deref(),
+        Some("1"),
+        "the test's cmd_vel reader"
+    );
+    // Reached (robot at the goal): one zero, then silence, although no goal comes anymore.
+    feeder.set(Some(Scene {
+        robot: (0.0, 5.9),
+        publish_goal: false,
+        ..Scene::crossing()
+    }));
+    let arrived = Instant::now();
+    tokio::time::sleep(Duration::from_millis(1000)).await;
+    let after = cmds.since(arrived);
+    let zero = after.iter().position(|(_, t)| is_zero(t));
+    assert_eq!(zero.map(|i| i + 1), Some(after.len()), "{after:?}");
+    drop(feeder);
+    rig.stop().await;
+}
+
 /// A message of the humans topic's type name with a shorter layout: the node cannot decode it.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct TruncatedHumans {
@@ -148,7 +208,7 @@ impl RosMessage for TruncatedHumans {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn nan_and_undecodable_inputs_stop_the_robot_without_killing_the_node() {
+async fn a_nan_track_is_dropped_and_undecodable_input_stops_the_robot_without_killing_the_node() {
     const DOMAIN: u16 = 102;
     // A long input timeout: a stop within it comes from the rejection, not from staleness.
     let mut rig = Rig::start(
@@ -172,31 +232,42 @@ async fn nan_and_undecodable_inputs_stop_the_robot_without_killing_the_node() {
         "no commands"
     );
 
-    // NaN position: exactly one zero, diagnostics name the invalid value.
+    // A NaN track beside a good one: dropped and counted, the robot drives on (no zero).
     let nan_at = Instant::now();
+    let two = || Scene {
+        humans: vec![(2.0, 3.0), (-2.0, 3.0)],
+        ..Scene::crossing()
+    };
     feeder.set(Some(Scene {
         nan_human: true,
-        ..Scene::crossing()
+        ..two()
     }));
-    tokio::time::sleep(Duration::from_millis(800)).await;
-    let after = cmds.since(nan_at);
-    assert_eq!(
-        after.iter().filter(|(_, t)| is_zero(t)).count(),
-        1,
-        "{after:?}"
-    );
-    assert!(after.last().is_some_and(|(_, t)| is_zero(t)), "{after:?}");
-    assert!(diags
-        .since(nan_at)
-        .iter()
-        .any(|(_, a)| a.status[0].message.contains("invalid input")
-            && a.status[0].level == DiagnosticStatus::ERROR));
-    let resumed = Instant::now();
-    feeder.set(Some(Scene::crossing()));
+    let value = |a: &camrl::ros::msgs::diagnostic_msgs::DiagnosticArray, key: &str| {
+        a.status[0]
+            .values
+            .iter()
+            .find(|kv| kv.key == key)
+            .map(|kv| kv.value.clone())
+    };
     assert!(
-        cmds.wait_since(resumed, |c| count_nonzero(c) >= 2).await,
-        "no resume after NaN"
+        diags
+            .wait_since(nan_at, |d| d.iter().any(|(_, a)| {
+                value(a, "dropped_tracks_invalid").is_some_and(|v| v != "0")
+                    && value(a, "humans").as_deref() == Some("1")
+                    && value(a, "state").as_deref() == Some("commanding")
+            }))
+            .await,
+        "no diagnostics counting the dropped track: {:?}",
+        diags.since(nan_at).last()
     );
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let after = cmds.since(nan_at);
+    assert!(count_nonzero(&after) >= 3, "{after:?}");
+    assert!(
+        after.iter().all(|(_, t)| !is_zero(t)),
+        "a stop for one bad track: {after:?}"
+    );
+    feeder.set(Some(Scene::crossing()));
 
     // Undecodable humans messages while odometry and goal go on: the node stops (well
     // within the 5 s input timeout, so by rejection) and stays alive.
@@ -241,6 +312,161 @@ async fn nan_and_undecodable_inputs_stop_the_robot_without_killing_the_node() {
         "no resume"
     );
     drop(feeder);
+    rig.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn commanding_into_an_unmatched_cmd_vel_is_reported() {
+    const DOMAIN: u16 = 111;
+    // No one subscribes `/cmd_vel` (as with a wrong remapping): diagnostics say so.
+    let mut rig = Rig::start(DOMAIN, &fast(&[("diagnostics_period", d(0.0))]));
+    let diags = rig.diagnostics();
+    let feeder = Feeder::start(&mut rig.peer, "", Scene::crossing());
+    rig.peer.spin();
+    let value = |a: &camrl::ros::msgs::diagnostic_msgs::DiagnosticArray, key: &str| {
+        a.status[0]
+            .values
+            .iter()
+            .find(|kv| kv.key == key)
+            .map(|kv| kv.value.clone())
+    };
+    let t0 = Instant::now();
+    assert!(
+        diags
+            .wait_since(t0, |d| d.iter().any(|(_, a)| {
+                value(a, "state").as_deref() == Some("commanding")
+                    && value(a, "cmd_vel_subscribers").as_deref() == Some("0")
+            }))
+            .await,
+        "no diagnostics with cmd_vel_subscribers = 0: {:?}",
+        diags.all().last()
+    );
+    drop(feeder);
+    rig.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn humans_in_base_link_and_a_goal_in_map_go_through_tf_and_a_stalled_tf_stops() {
+    use camrl::ros::msgs::geometry_msgs::{Quaternion, Transform, TransformStamped, Vector3};
+    use camrl::ros::msgs::tf2_msgs::TFMessage;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    const DOMAIN: u16 = 112;
+    let mut rig = Rig::start(DOMAIN, &fast(&[("diagnostics_period", d(0.0))]));
+    let cmds = rig.cmd_vel();
+    let diags = rig.diagnostics();
+    let markers = rig.markers("/camrl_nav/markers");
+    let odom = rig.peer.publisher::<Odometry>("/odom", &qos::SENSOR_DATA);
+    let hum = rig
+        .peer
+        .publisher::<TrackedHumanArray>("/humans", &qos::SENSOR_DATA);
+    let gl = rig
+        .peer
+        .publisher::<PoseStamped>("/goal_pose", &qos::RELIABLE);
+    // A best-effort broadcaster (some drivers): the node's best-effort `/tf` reader matches it.
+    let tf = rig.peer.publisher::<TFMessage>("/tf", &qos::SENSOR_DATA);
+    let tf_static = rig
+        .peer
+        .publisher::<TFMessage>("/tf_static", &qos::TF_STATIC);
+    rig.peer.spin();
+    let edge = |stamp: Time, parent: &str, child: &str, x: f64, yaw: f64| TransformStamped {
+        header: header(stamp, parent),
+        child_frame_id: child.into(),
+        transform: Transform {
+            translation: Vector3::new(x, 0.0, 0.0),
+            rotation: Quaternion::from_yaw(yaw),
+        },
+    };
+    // map → odom: odom's origin at map (1, 0), published once, latched (transient local).
+    let _ = tf_static.publish(TFMessage {
+        transforms: vec![edge(Time::now_system(), "map", "odom", 1.0, 0.0)],
+    });
+    // The robot at odom (0, 0) facing +y; a human 3 m ahead of it, in base_link: odom (0, 3).
+    let scene = Scene {
+        humans: vec![(3.0, 0.0)],
+        ..Scene::crossing()
+    };
+    let tf_on = Arc::new(AtomicBool::new(true));
+    let tf_flag = Arc::clone(&tf_on);
+    let feed = tokio::spawn(async move {
+        let mut k = 0u64;
+        loop {
+            let now = Time::now_system();
+            let yaw = std::f64::consts::FRAC_PI_2;
+            if tf_flag.load(Ordering::Relaxed) {
+                let _ = tf.publish(TFMessage {
+                    transforms: vec![edge(now, "odom", "base_link", 0.0, yaw)],
+                });
+            }
+            if k.is_multiple_of(10) {
+                // The goal, in map: (1, 6) is odom (0, 6); re-sent for discovery.
+                let _ = gl.publish(PoseStamped {
+                    header: header(now, "map"),
+                    ..goal(now, (1.0, 6.0))
+                });
+            }
+            let mut h = humans(now, &scene);
+            h.header.frame_id = "base_link".into();
+            let _ = hum.publish(h);
+            let _ = odom.publish(odometry(now, scene.robot));
+            k += 1;
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    });
+    let t0 = Instant::now();
+    assert!(
+        cmds.wait_since(t0, |c| count_nonzero(c) >= 3).await,
+        "no commands with TF inputs: {:?}",
+        diags.all().last()
+    );
+    let at =
+        |m: &camrl::ros::msgs::visualization_msgs::Marker| (m.pose.position.x, m.pose.position.y);
+    let near = |(x, y): (f64, f64), (a, b): (f64, f64)| (x - a).hypot(y - b) < 1e-6;
+    assert!(
+        markers
+            .wait_since(t0, |m| m.iter().any(|(_, a)| {
+                let goal = a.markers.iter().find(|m| m.ns == "goal").map(at);
+                let human = a.markers.iter().find(|m| m.ns == "humans").map(at);
+                goal.is_some_and(|g| near(g, (0.0, 6.0)))
+                    && human.is_some_and(|h| (h.0 - 0.0).abs() < 0.2 && (h.1 - 3.0).abs() < 0.2)
+            }))
+            .await,
+        "markers not at the transformed goal (0, 6) and human (0, ≈3): {:?}",
+        markers.all().last().map(|(_, a)| a
+            .markers
+            .iter()
+            .map(|m| (m.ns.clone(), at(m)))
+            .collect::<Vec<_>>())
+    );
+    // /tf stalls (inputs go on): one zero, and diagnostics name the frames.
+    tf_on.store(false, Ordering::Relaxed);
+    let stalled = Instant::now();
+    tokio::time::sleep(Duration::from_millis(1000)).await;
+    let after = cmds.since(stalled);
+    assert_eq!(
+        after.iter().filter(|(_, t)| is_zero(t)).count(),
+        1,
+        "{after:?}"
+    );
+    assert!(after.last().is_some_and(|(_, t)| is_zero(t)), "{after:?}");
+    assert!(
+        diags.since(stalled).iter().any(|(_, a)| {
+            let m = &a.status[0].message;
+            a.status[0].level == DiagnosticStatus::ERROR
+                && m.contains("from `base_link` to `odom`")
+                && m.contains("too old")
+        }),
+        "no diagnostics naming the frames: {:?}",
+        diags.since(stalled).last()
+    );
+    // /tf resumes: commands resume.
+    tf_on.store(true, Ordering::Relaxed);
+    let resumed = Instant::now();
+    assert!(
+        cmds.wait_since(resumed, |c| count_nonzero(c) >= 2).await,
+        "no resume after /tf returned"
+    );
+    feed.abort();
     rig.stop().await;
 }
 

@@ -11,7 +11,7 @@ use super::goal::{goal_reached, is_new_goal};
 use super::input::{GoalInput, HumansInput, OdomInput};
 use super::limits::{base_to_odom, limit_velocity, odom_to_base};
 use super::output::{Command, HumanAttention, InputAges, TickAction, TickOutput};
-use super::tracking::{predict_position, select_nearest, validate_humans};
+use super::tracking::{filter_humans, predict_position, select_nearest, TrackDrops};
 use super::watchdog::{check_fresh, InputSlot, InputTimes, NavTime};
 use crate::geometry::{wrap_angle, Vec2};
 use crate::sim::{AgentState, ObservableState, Observation, RobotPolicy};
@@ -153,18 +153,33 @@ impl Navigator {
         checked
     }
 
-    /// Stores the newest batch of humans, received at steady time `received` (s). An empty
-    /// batch is valid. An invalid batch (see [`crate::nav::validate_humans`]) is returned as
-    /// an error and replaces the old one, so planning stops until a valid batch arrives.
-    pub fn set_humans(&mut self, humans: HumansInput, received: f64) -> Result<(), NavError> {
+    /// Stores the newest batch of humans, received at steady time `received` (s), without its
+    /// bad tracks: an invalid, low-confidence or (if so configured) occluded track is dropped
+    /// and counted in the returned [`TrackDrops`] ([`crate::nav::filter_humans`]). An empty
+    /// batch is valid. A batch with a non-finite stamp (or receive time) is returned as an
+    /// error and replaces the old one, so planning stops until a valid batch arrives.
+    pub fn set_humans(
+        &mut self,
+        mut humans: HumansInput,
+        received: f64,
+    ) -> Result<TrackDrops, NavError> {
         let checked = check_finite(&[("humans.received", received)])
-            .and_then(|()| validate_humans(&humans, self.config.max_human_speed));
+            .and_then(|()| filter_humans(&mut humans, &self.config));
         let times = InputTimes {
             stamp: humans.stamp,
             received,
         };
-        self.humans.store(checked.clone().map(|()| humans), times);
+        let stored = match &checked {
+            Ok(_) => Ok(humans),
+            Err(e) => Err(e.clone()),
+        };
+        self.humans.store(stored, times);
         checked
+    }
+
+    /// The newest valid batch of humans as stored (bad tracks dropped), however old.
+    pub fn humans(&self) -> Option<&HumansInput> {
+        self.humans.value()
     }
 
     /// Stores the goal, received at steady time `received` (s). A new goal (new position, or
@@ -198,6 +213,41 @@ impl Navigator {
             }
         }
         checked
+    }
+
+    /// Moves the stored goal to `(x, y)` (odom frame, m) without starting a new episode or
+    /// refreshing its age: the goal is fixed in another frame (e.g. `map`) that moves relative
+    /// to odom, and is re-transformed every decision. `false` (nothing changed) when there is
+    /// no valid goal or a value is not finite.
+    pub fn move_goal(&mut self, x: f64, y: f64) -> bool {
+        let (Some(goal), Some(times)) = (self.goal.value().copied(), self.goal.times()) else {
+            return false;
+        };
+        if !(x.is_finite() && y.is_finite()) {
+            return false;
+        }
+        self.goal.store(Ok(GoalInput { x, y, ..goal }), times);
+        true
+    }
+
+    /// Marks `input` unusable with `error` (e.g. [`NavError::TransformUnavailable`]), as an
+    /// invalid message stamped `stamp` and received at `received` (s) would: planning stops
+    /// until a valid message of that input is stored.
+    pub fn invalidate(&mut self, input: InputKind, error: NavError, stamp: f64, received: f64) {
+        let times = InputTimes { stamp, received };
+        match input {
+            InputKind::Odom => self.odom.store(Err(error), times),
+            InputKind::Humans => self.humans.store(Err(error), times),
+            InputKind::Goal => {
+                self.reached = false;
+                self.goal.store(Err(error), times);
+            }
+        }
+    }
+
+    /// The stored valid goal (odom frame), however old.
+    pub fn goal(&self) -> Option<&GoalInput> {
+        self.goal.value()
     }
 
     /// Forgets the goal: planning reports [`NavError::MissingInput`] until a new one.
@@ -683,6 +733,38 @@ mod tests {
         .unwrap();
         assert!(!nav.is_goal_reached());
         assert!(nav.plan(start).is_ok());
+    }
+
+    #[test]
+    fn a_moved_goal_keeps_its_episode_and_an_invalidated_input_stops_until_replaced() {
+        let mut nav = ready(Fixed(Ok(vec2(1.0, 0.0))));
+        assert!(nav.plan(T).is_ok());
+        // The goal's frame drifted: the goal moves within the episode, its age stays.
+        assert!(nav.move_goal(0.1, 0.0));
+        assert_eq!(nav.goal().map(|g| (g.x, g.stamp)), Some((0.1, 1.0)));
+        assert_eq!(nav.plan(T), Err(NavError::GoalReached));
+        assert!(!nav.move_goal(f64::NAN, 0.0));
+        let lost = NavError::TransformUnavailable {
+            input: InputKind::Humans,
+            from: "camera".into(),
+            to: "odom".into(),
+            reason: "no transform".into(),
+        };
+        let mut nav = ready(Fixed(Ok(vec2(1.0, 0.0))));
+        nav.invalidate(InputKind::Humans, lost.clone(), 1.0, 50.0);
+        assert_eq!(nav.plan(T), Err(lost));
+        assert!(nav.humans().is_none());
+        nav.set_humans(
+            HumansInput {
+                stamp: 1.0,
+                humans: vec![],
+            },
+            50.0,
+        )
+        .unwrap();
+        assert!(nav.plan(T).is_ok());
+        nav.invalidate(InputKind::Goal, NavError::GoalReached, 1.0, 50.0);
+        assert!(!nav.move_goal(1.0, 1.0), "no valid goal to move");
     }
 
     #[test]

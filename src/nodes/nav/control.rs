@@ -11,13 +11,20 @@
 //!    steady clock, `control_period`, no drift; a late tick skips missed periods instead of
 //!    bursting); lockstep mode (`tick_on_input`, [`Lockstep`]): wait for the next event only;
 //! 2. an input event goes into the navigator (`set_odom`/`set_humans`/`set_goal`) with its
-//!    steady receive time; a rejected message (wrong frame, undecodable) replaces that input
+//!    steady receive time (humans in another frame than odom are transformed first, through
+//!    the thread's TF buffer, which `/tf` and `/tf_static` feed; a goal in another frame is
+//!    re-transformed at every decision); a rejected message (odometry in a wrong frame,
+//!    undecodable, a missing or too old transform) replaces that input
 //!    with an invalid one, so the navigator stops just as for a NaN;
 //! 3. at a deadline — or, in lockstep, when odometry and humans with the same stamp are both
 //!    in and that stamp was not decided yet — [`Navigator::tick`] runs and its action is
 //!    published as it says: a command, the one zero of a stop, nothing while silent (lockstep
 //!    publishes a zero then too: one `cmd_vel` per simulated step);
-//! 4. markers (if enabled) and, when due or when the state changed, `/diagnostics` follow.
+//! 4. markers (if enabled) and, when due or when the state changed, `/diagnostics` follow;
+//!    after every command the matched subscribers of `cmd_vel` are counted (a warning while
+//!    there are none);
+//! 5. on [`Event::Shutdown`] (SIGINT, SIGTERM) or when the node is gone, one final zero
+//!    `cmd_vel` is published before the thread ends.
 //!
 //! Nothing here panics on input: every failure is logged (throttled) and counted.
 
@@ -26,8 +33,9 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use ros2_client::Publisher;
+use ros2_client::{Node, Publisher};
 
+use super::frames::{goal_to_odom, humans_to_odom, FramedGoal};
 use super::outputs::{
     age_value, diagnostic_level, diagnostics_msg, markers_msg, twist_from_command,
     twist_stamped_from_command, DiagnosticsReport, MarkerScene,
@@ -36,11 +44,13 @@ use super::params::NavNodeConfig;
 use super::schedule::{pair_time, Lockstep, PairInput, TimerSchedule};
 use crate::nav::{
     Command, GoalInput, HumanTrack, HumansInput, InputKind, NavTime, Navigator, OdomInput,
-    TickAction, TickOutput,
+    TickAction, TickOutput, TrackDrops,
 };
 use crate::ros::msgs::diagnostic_msgs::{DiagnosticArray, KeyValue};
+use crate::ros::msgs::geometry_msgs::TransformStamped;
 use crate::ros::msgs::geometry_msgs::{Twist, TwistStamped};
 use crate::ros::msgs::visualization_msgs::MarkerArray;
+use crate::ros::TfBuffer;
 use crate::ros::{time_from_secs, RosClock};
 
 /// What the subscription tasks (and the parameter callback) send to the control thread.
@@ -52,14 +62,24 @@ pub(super) enum Event {
         stamp_ns: i64,
         received: f64,
     },
-    /// A converted humans message.
+    /// A converted humans message, positions and velocities in `frame`.
     Humans {
         input: HumansInput,
+        frame: String,
         stamp_ns: i64,
         received: f64,
     },
-    /// A converted goal.
-    Goal { input: GoalInput, received: f64 },
+    /// A converted goal, its position in `frame`.
+    Goal {
+        input: GoalInput,
+        frame: String,
+        received: f64,
+    },
+    /// The transforms of one `/tf` (or, `is_static`, `/tf_static`) message.
+    Transforms {
+        transforms: Vec<TransformStamped>,
+        is_static: bool,
+    },
     /// A message of `input` the node could not use; `stamp_ns` when it decoded.
     Rejected {
         input: InputKind,
@@ -81,9 +101,13 @@ pub(super) enum CmdVelPublisher {
     Stamped(Publisher<TwistStamped>),
 }
 
-/// The control thread's publishers.
+/// The control thread's publishers, and the node that made them (their matched-subscriber
+/// counts are the node's).
 pub(super) struct Outputs {
+    pub node: Arc<Node>,
     pub cmd_vel: CmdVelPublisher,
+    /// The resolved `cmd_vel` topic, for the log.
+    pub cmd_vel_topic: String,
     pub markers: Publisher<MarkerArray>,
     pub diagnostics: Publisher<DiagnosticArray>,
 }
@@ -126,6 +150,10 @@ impl LogThrottle {
     }
 }
 
+/// How many times the final zero `cmd_vel` is published at shutdown, and how far apart.
+const FINAL_ZERO_REPEATS: usize = 3;
+const FINAL_ZERO_INTERVAL: Duration = Duration::from_millis(50);
+
 /// How often a repeated failure is logged.
 pub(super) const LOG_PERIOD: Duration = Duration::from_secs(5);
 
@@ -136,6 +164,10 @@ struct Counters {
     commands: u64,
     stops: u64,
     rejected: u64,
+    /// Transforms `TfBuffer::insert` refused.
+    rejected_transforms: u64,
+    /// Tracks dropped from humans messages since start, by reason.
+    dropped_tracks: TrackDrops,
 }
 
 /// Identity strings of the diagnostics status.
@@ -158,7 +190,12 @@ pub(super) struct Control {
     humans: Vec<HumanTrack>,
     humans_received: Option<f64>,
     odom: Option<OdomInput>,
-    goal: Option<GoalInput>,
+    /// `/tf` and `/tf_static`, for humans and goals in other frames than odom.
+    tf: TfBuffer,
+    /// The goal in its own frame when that is not odom (re-transformed every decision), and
+    /// whether the navigator holds it (false until a transform succeeded, and after a failed
+    /// one).
+    framed_goal: Option<(FramedGoal, bool)>,
     /// Per input (odom, humans, goal): why the node rejected its newest message.
     rejections: [Option<String>; 3],
     lockstep: Lockstep,
@@ -167,6 +204,8 @@ pub(super) struct Control {
     last_state: Option<(u8, &'static str)>,
     planning_ms_max: f64,
     throttle: LogThrottle,
+    /// Matched subscriptions of `cmd_vel` at the last command (`None` before the first).
+    cmd_vel_matched: Option<usize>,
 }
 
 fn slot(kind: InputKind) -> usize {
@@ -211,7 +250,8 @@ impl Control {
             humans: Vec::new(),
             humans_received: None,
             odom: None,
-            goal: None,
+            tf: TfBuffer::new(),
+            framed_goal: None,
             rejections: [None, None, None],
             lockstep: Lockstep::default(),
             counters: Counters::default(),
@@ -219,6 +259,7 @@ impl Control {
             last_state: None,
             planning_ms_max: 0.0,
             throttle: LogThrottle::new(LOG_PERIOD),
+            cmd_vel_matched: None,
         }
     }
 
@@ -231,14 +272,59 @@ impl Control {
         u64::try_from(self.epoch.elapsed().as_nanos()).unwrap_or(u64::MAX)
     }
 
-    /// Runs until [`Event::Shutdown`] or until every sender is gone.
+    /// Runs until [`Event::Shutdown`] or until every sender is gone, then publishes a final
+    /// zero `cmd_vel` (SIGINT, SIGTERM, node dropped; three times, 50 ms apart): whatever
+    /// the robot was doing, the base is told to stop before the node leaves.
     pub fn run(mut self, events: Receiver<Event>) {
         if self.config.tick_on_input {
             self.run_lockstep(&events);
         } else {
             self.run_timer(&events);
         }
+        // Repeated: a zero twice is harmless, and ros2-client cannot wait for the reader's
+        // acknowledgment (a sample lost now would never be resent once the writer is gone).
+        for k in 0..FINAL_ZERO_REPEATS {
+            if k > 0 {
+                std::thread::sleep(FINAL_ZERO_INTERVAL);
+            }
+            let stamp = self.clock.now().as_secs_f64();
+            self.publish_cmd(&Command::zero(stamp));
+        }
+        log::info!(
+            "camrl_nav: final zero cmd_vel sent on {} ({} matched subscriber(s))",
+            self.outputs.cmd_vel_topic,
+            self.cmd_vel_subscribers()
+        );
         log::debug!("camrl_nav control thread stopped");
+    }
+
+    /// How many subscriptions `cmd_vel` is matched with now.
+    fn cmd_vel_subscribers(&self) -> usize {
+        let node = &self.outputs.node;
+        match &self.outputs.cmd_vel {
+            CmdVelPublisher::Twist(p) => p.get_subscription_count(node),
+            CmdVelPublisher::Stamped(p) => p.get_subscription_count(node),
+        }
+    }
+
+    /// Warns (every [`LOG_PERIOD`] at most) while commands go to a `cmd_vel` no subscriber is
+    /// matched with: a wrong remapping, namespace, type (`enable_stamped_cmd_vel`) or QoS
+    /// means the base never hears them.
+    fn check_cmd_vel_matched(&mut self) {
+        let matched = self.cmd_vel_subscribers();
+        self.cmd_vel_matched = Some(matched);
+        if matched == 0 {
+            if let Some(n) = self.throttle.allow("cmd_vel_unmatched") {
+                log::warn!(
+                    "camrl_nav: cmd_vel {} ({}) has no matched subscriber: no base receives the commands (check remapping, namespace, message type and QoS: reliable); {n} similar suppressed",
+                    self.outputs.cmd_vel_topic,
+                    match self.outputs.cmd_vel {
+                        CmdVelPublisher::Twist(_) => "geometry_msgs/Twist",
+                        CmdVelPublisher::Stamped(_) => "geometry_msgs/TwistStamped",
+                    }
+                );
+            }
+        }
     }
 
     fn run_lockstep(&mut self, events: &Receiver<Event>) {
@@ -316,26 +402,71 @@ impl Control {
             }
             Event::Humans {
                 input,
+                frame,
                 stamp_ns,
                 received,
             } => {
                 self.rejections[slot(InputKind::Humans)] = None;
-                self.humans.clear();
-                self.humans.extend_from_slice(&input.humans);
                 self.humans_received = Some(received);
-                if let Err(e) = self.nav.set_humans(input, received) {
-                    self.count_invalid("invalid_humans", &e.to_string());
+                let input = if self.is_odom_frame(&frame) {
+                    Ok(input)
+                } else {
+                    let tolerance = self.config.transform_tolerance;
+                    humans_to_odom(&self.tf, &input, &frame, &self.config.odom_frame, tolerance)
+                        .map_err(|e| (e, input.stamp))
+                };
+                match input.map(|h| self.nav.set_humans(h, received)) {
+                    Ok(Ok(drops)) => self.count_drops(&drops),
+                    Ok(Err(e)) => self.count_invalid("invalid_humans", &e.to_string()),
+                    Err((e, stamp)) => {
+                        self.count_invalid("humans_transform", &e.to_string());
+                        self.nav.invalidate(InputKind::Humans, e, stamp, received);
+                    }
+                }
+                // The tracks as the navigator keeps them (bad ones dropped): the markers'.
+                self.humans.clear();
+                if let Some(batch) = self.nav.humans() {
+                    self.humans.extend_from_slice(&batch.humans);
                 }
                 self.after_pair_input(PairInput::Humans, stamp_ns);
             }
-            Event::Goal { input, received } => {
+            Event::Goal {
+                input,
+                frame,
+                received,
+            } => {
                 self.rejections[slot(InputKind::Goal)] = None;
-                self.goal = Some(input);
-                if let Err(e) = self.nav.set_goal(input, received) {
-                    self.count_invalid("invalid_goal", &e.to_string());
+                if self.is_odom_frame(&frame) {
+                    self.framed_goal = None;
+                    if let Err(e) = self.nav.set_goal(input, received) {
+                        self.count_invalid("invalid_goal", &e.to_string());
+                    }
+                } else {
+                    // Transformed at the next decision, and at every one after it.
+                    let goal = FramedGoal {
+                        goal: input,
+                        frame,
+                        received,
+                    };
+                    self.framed_goal = Some((goal, false));
                 }
                 if let Some(stamp_ns) = self.lockstep.release() {
                     self.tick_pair(stamp_ns);
+                }
+            }
+            Event::Transforms {
+                transforms,
+                is_static,
+            } => {
+                let refused = self.tf.insert_msgs(&transforms, is_static);
+                self.counters.rejected_transforms += refused.len() as u64;
+                if let Some(e) = refused.first() {
+                    if let Some(n) = self.throttle.allow("invalid_transform") {
+                        log::warn!(
+                            "camrl_nav: {} transform(s) refused: {e} ({n} similar suppressed)",
+                            refused.len()
+                        );
+                    }
                 }
             }
             Event::Rejected {
@@ -348,6 +479,25 @@ impl Control {
             Event::Shutdown => return false,
         }
         true
+    }
+
+    /// Counts the tracks the navigator dropped from one humans message; invalid ones are
+    /// logged (throttled), the thresholds' drops are the configuration's and are not.
+    fn count_drops(&mut self, drops: &TrackDrops) {
+        self.counters.dropped_tracks.add(drops);
+        if drops.invalid == 0 {
+            return;
+        }
+        if let Some(suppressed) = self.throttle.allow("invalid_track") {
+            let first = drops
+                .first_invalid
+                .as_ref()
+                .map_or_else(String::new, |e| format!(": {e}"));
+            log::warn!(
+                "camrl_nav: dropped {} invalid track(s) of a humans message{first} (the other tracks are used; {suppressed} similar suppressed)",
+                drops.invalid
+            );
+        }
     }
 
     fn count_invalid(&mut self, key: &'static str, what: &str) {
@@ -378,10 +528,10 @@ impl Control {
                     stamp: f64::NAN,
                     humans: Vec::new(),
                 };
-                self.nav.set_humans(invalid, received)
+                self.nav.set_humans(invalid, received).map(|_| ())
             }
             InputKind::Goal => {
-                self.goal = None;
+                self.framed_goal = None;
                 let invalid = GoalInput {
                     stamp: f64::NAN,
                     x: f64::NAN,
@@ -433,8 +583,48 @@ impl Control {
         });
     }
 
+    /// Whether `frame` is the odom frame (an empty frame id counts as the default frame).
+    fn is_odom_frame(&self, frame: &str) -> bool {
+        let frame = frame.strip_prefix('/').unwrap_or(frame);
+        frame.is_empty() || frame == self.config.odom_frame
+    }
+
+    /// Re-transforms a goal held in another frame into odom for the decision at `now`: moved
+    /// within its episode while the navigator holds it, handed over anew after a failure, or
+    /// marked unusable (the robot stops) while the transform is missing or too old.
+    fn refresh_goal(&mut self, now: NavTime) {
+        let Some((goal, held)) = &mut self.framed_goal else {
+            return;
+        };
+        let tolerance = self.config.transform_tolerance;
+        match goal_to_odom(
+            &self.tf,
+            goal,
+            &self.config.odom_frame,
+            now.stamp,
+            tolerance,
+        ) {
+            Ok(p) => {
+                if !(*held && self.nav.move_goal(p.x, p.y)) {
+                    let input = GoalInput {
+                        x: p.x,
+                        y: p.y,
+                        ..goal.goal
+                    };
+                    *held = self.nav.set_goal(input, goal.received).is_ok();
+                }
+            }
+            Err(e) => {
+                *held = false;
+                let (stamp, received) = (goal.goal.stamp, goal.received);
+                self.nav.invalidate(InputKind::Goal, e, stamp, received);
+            }
+        }
+    }
+
     /// One decision and its publications.
     fn tick(&mut self, now: NavTime) {
+        self.refresh_goal(now);
         let out = self.nav.tick(now);
         self.counters.decisions += 1;
         self.planning_ms_max = self.planning_ms_max.max(out.planning_ms);
@@ -453,6 +643,7 @@ impl Control {
         };
         if let Some(c) = command {
             self.publish_cmd(&c);
+            self.check_cmd_vel_matched();
         }
         let latency_ms = self
             .humans_received
@@ -492,7 +683,8 @@ impl Control {
             attention: &out.attention,
             velocity_odom: out.velocity_odom,
             goal: self
-                .goal
+                .nav
+                .goal()
                 .map(|g| (g.position_odom(), self.config.nav.goal_tolerance)),
         };
         if let Err(e) = self.outputs.markers.publish(markers_msg(&scene)) {
@@ -567,8 +759,29 @@ impl Control {
             kv("stops", self.counters.stops.to_string()),
             kv("rejected_messages", self.counters.rejected.to_string()),
             kv(
+                "rejected_transforms",
+                self.counters.rejected_transforms.to_string(),
+            ),
+            kv(
+                "dropped_tracks_invalid",
+                self.counters.dropped_tracks.invalid.to_string(),
+            ),
+            kv(
+                "dropped_tracks_low_confidence",
+                self.counters.dropped_tracks.low_confidence.to_string(),
+            ),
+            kv(
+                "dropped_tracks_occluded",
+                self.counters.dropped_tracks.occluded.to_string(),
+            ),
+            kv(
                 "dropped_messages",
                 self.dropped.load(Ordering::Relaxed).to_string(),
+            ),
+            kv(
+                "cmd_vel_subscribers",
+                self.cmd_vel_matched
+                    .map_or_else(|| "none".to_string(), |n| n.to_string()),
             ),
             kv("policy", self.nav.policy_name()),
             kv("tick_on_input", self.config.tick_on_input.to_string()),

@@ -10,6 +10,8 @@
 //! | `odom` | `nav_msgs/Odometry` | best effort, keep last 5 | in |
 //! | `goal_pose` | `geometry_msgs/PoseStamped` | reliable, keep last 10 | in |
 //! | `/clock` (`use_sim_time`) | `rosgraph_msgs/Clock` | best effort, keep last 1 | in |
+//! | `/tf` | `tf2_msgs/TFMessage` | best effort, keep last 100 | in |
+//! | `/tf_static` | `tf2_msgs/TFMessage` | reliable, transient local, keep last 100 | in |
 //! | `cmd_vel` | `geometry_msgs/Twist`, or `TwistStamped` (`enable_stamped_cmd_vel`) | reliable, keep last 1 | out |
 //! | `~/markers` (`publish_markers`) | `visualization_msgs/MarkerArray` | reliable, keep last 10 | out |
 //! | `/diagnostics` | `diagnostic_msgs/DiagnosticArray` | reliable, keep last 10 | out |
@@ -24,10 +26,13 @@
 //!    the current tokio runtime, and the control thread (`control.rs`) takes the
 //!    navigator and the publishers;
 //! 4. each subscription task converts its message (`inputs.rs`), checks the frame, stamps the
-//!    steady receive time and hands it over without blocking; undecodable messages and wrong
-//!    frames become rejections (the robot stops);
-//! 5. [`NavNode::shutdown`] stops the tasks and the thread, drops the node and awaits the
-//!    spinner; the caller drops the context last.
+//!    steady receive time and hands it over without blocking; undecodable messages and
+//!    odometry in a wrong frame become rejections (the robot stops); humans and goals in
+//!    other frames are transformed by the control thread (`frames.rs`, its TF buffer fed
+//!    by `/tf` and `/tf_static`);
+//! 5. [`NavNode::shutdown`] stops the tasks and the thread (which publishes a final zero
+//!    `cmd_vel`), waits [`FINAL_ZERO_LINGER`], drops the node and awaits the spinner; the
+//!    caller drops the context last.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -51,7 +56,9 @@ use crate::ros::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::ros::msgs::geometry_msgs::{PoseStamped, Twist, TwistStamped};
 use crate::ros::msgs::nav_msgs::Odometry;
 use crate::ros::msgs::people_msgs::People;
+use crate::ros::msgs::tf2_msgs::TFMessage;
 use crate::ros::msgs::visualization_msgs::MarkerArray;
+use crate::ros::rosout;
 use crate::ros::startup::NodeSetup;
 use crate::ros::{
     create_clock_subscription, create_publisher, create_subscription, follow_clock, new_node, qos,
@@ -65,6 +72,12 @@ pub const NODE_NAME: &str = "camrl_nav";
 
 /// Capacity of the input → control channel; a full channel drops the newest message.
 const EVENT_QUEUE: usize = 256;
+
+/// How long the node stays after the control thread's final zero `cmd_vel` before it is
+/// dropped, so that the reliable writer can resend the sample if it was lost (RustDDS
+/// repeats unacknowledged data on a heartbeat; ros2-client does not expose
+/// `wait_for_acknowledgments`).
+const FINAL_ZERO_LINGER: Duration = Duration::from_millis(200);
 
 /// Why the node could not start.
 #[derive(Debug, thiserror::Error)]
@@ -145,6 +158,10 @@ pub struct NavTopics {
     pub markers: TopicName,
     /// `/diagnostics`.
     pub diagnostics: TopicName,
+    /// `/tf`.
+    pub tf: TopicName,
+    /// `/tf_static`.
+    pub tf_static: TopicName,
 }
 
 impl NavTopics {
@@ -158,6 +175,8 @@ impl NavTopics {
             cmd_vel: names.resolve("cmd_vel")?,
             markers: names.resolve("~/markers")?,
             diagnostics: names.resolve("/diagnostics")?,
+            tf: names.resolve("/tf")?,
+            tf_static: names.resolve("/tf_static")?,
         })
     }
 }
@@ -173,6 +192,9 @@ pub struct NavNodeSetup {
     pub params: ParamSet,
     /// The validated configuration of `params`.
     pub config: NavNodeConfig,
+    /// Publish this program's log records on `/rosout` (rcl's default; off with
+    /// `--disable-rosout-logs`, and for in-process nodes, which have no such logger).
+    pub rosout: bool,
 }
 
 impl NavNodeSetup {
@@ -186,7 +208,9 @@ impl NavNodeSetup {
             &args.params_files,
             &args.params,
         )?;
-        Self::new(args.name_resolver(identity), params)
+        let mut setup = Self::new(args.name_resolver(identity), params)?;
+        setup.rosout = !args.disable_rosout;
+        Ok(setup)
     }
 
     /// From a resolver (identity and remapping) and a parameter set of [`NAV_PARAMS`].
@@ -197,6 +221,7 @@ impl NavNodeSetup {
             topics: NavTopics::resolve(&names, config.input_format)?,
             params,
             config,
+            rosout: false,
         })
     }
 
@@ -287,7 +312,7 @@ pub struct NavNode {
     control: Option<std::thread::JoinHandle<()>>,
     tasks: Vec<JoinHandle<()>>,
     spinner: Option<JoinHandle<()>>,
-    node: Option<Node>,
+    node: Option<Arc<Node>>,
 }
 
 impl std::fmt::Debug for NavNode {
@@ -317,12 +342,18 @@ impl NavNode {
         let config = setup.config.clone();
         let nav = Navigator::new(config.nav.clone(), policy)?;
         let (tx, rx) = sync_channel(EVENT_QUEUE);
-        let options = NodeOptions::new().enable_rosout(false);
+        let options = NodeOptions::new().enable_rosout(setup.rosout);
         let options = setup
             .params
             .declare_on(options)
             .parameter_set_action(parameter_action(setup.params.clone(), tx.clone()));
         let mut node = new_node(context, &setup.identity, options)?;
+        if setup.rosout {
+            rosout::attach(
+                &setup.identity.fully_qualified_name(),
+                node.logging_handle(),
+            );
+        }
         let topics = &setup.topics;
         let cmd_vel = if config.enable_stamped_cmd_vel {
             CmdVelPublisher::Stamped(create_publisher::<TwistStamped>(
@@ -337,15 +368,9 @@ impl NavNode {
                 &qos::COMMAND,
             )?)
         };
-        let outputs = Outputs {
-            cmd_vel,
-            markers: create_publisher::<MarkerArray>(&mut node, &topics.markers, &qos::RELIABLE)?,
-            diagnostics: create_publisher::<DiagnosticArray>(
-                &mut node,
-                &topics.diagnostics,
-                &qos::RELIABLE,
-            )?,
-        };
+        let markers = create_publisher::<MarkerArray>(&mut node, &topics.markers, &qos::RELIABLE)?;
+        let diagnostics =
+            create_publisher::<DiagnosticArray>(&mut node, &topics.diagnostics, &qos::RELIABLE)?;
         let clock = RosClock::new(config.use_sim_time);
         let epoch = Instant::now();
         let dropped = Arc::new(AtomicU64::new(0));
@@ -368,18 +393,44 @@ impl NavNode {
                     &topics.humans,
                     &qos::SENSOR_DATA,
                 )?;
-                runtime.spawn(inputs.clone().run(sub, InputKind::Humans, humans_event))
+                runtime.spawn(inputs.clone().run(
+                    sub,
+                    Stream::Input(InputKind::Humans),
+                    humans_event,
+                ))
             }
             InputFormat::People => {
                 let sub =
                     create_subscription::<People>(&mut node, &topics.humans, &qos::SENSOR_DATA)?;
-                runtime.spawn(inputs.clone().run(sub, InputKind::Humans, people_event))
+                runtime.spawn(inputs.clone().run(
+                    sub,
+                    Stream::Input(InputKind::Humans),
+                    people_event,
+                ))
             }
         });
         let sub = create_subscription::<Odometry>(&mut node, &topics.odom, &qos::SENSOR_DATA)?;
-        tasks.push(runtime.spawn(inputs.clone().run(sub, InputKind::Odom, odom_event)));
+        tasks.push(
+            runtime.spawn(
+                inputs
+                    .clone()
+                    .run(sub, Stream::Input(InputKind::Odom), odom_event),
+            ),
+        );
         let sub = create_subscription::<PoseStamped>(&mut node, &topics.goal_pose, &qos::RELIABLE)?;
-        tasks.push(runtime.spawn(inputs.run(sub, InputKind::Goal, goal_event)));
+        tasks.push(
+            runtime.spawn(
+                inputs
+                    .clone()
+                    .run(sub, Stream::Input(InputKind::Goal), goal_event),
+            ),
+        );
+        // TF: an undecodable message is logged; refused transforms are counted by the
+        // control thread. Neither stops the robot by itself: a lookup that needs them does.
+        let sub = create_subscription::<TFMessage>(&mut node, &topics.tf, &qos::TF_LISTENER)?;
+        tasks.push(runtime.spawn(inputs.clone().run(sub, Stream::Tf, tf_event)));
+        let sub = create_subscription::<TFMessage>(&mut node, &topics.tf_static, &qos::TF_STATIC)?;
+        tasks.push(runtime.spawn(inputs.run(sub, Stream::Tf, tf_static_event)));
 
         let spinner = node
             .spinner()
@@ -389,6 +440,15 @@ impl NavNode {
                 log::error!("camrl_nav spinner stopped: {e}");
             }
         });
+        // The control thread asks the node for `cmd_vel`'s matched subscribers.
+        let node = Arc::new(node);
+        let outputs = Outputs {
+            node: Arc::clone(&node),
+            cmd_vel,
+            cmd_vel_topic: topics.cmd_vel.as_str().to_string(),
+            markers,
+            diagnostics,
+        };
         let identity = Identity {
             status_name: format!("{}: navigation", setup.identity.name()),
             fqn: setup.identity.fully_qualified_name(),
@@ -451,6 +511,10 @@ impl NavNode {
                 log::error!("camrl_nav control thread ended abnormally");
             }
         }
+        // The control thread sent its final zero `cmd_vel`; a reliable writer can repeat a
+        // lost sample only while it exists.
+        tokio::time::sleep(FINAL_ZERO_LINGER).await;
+        rosout::detach(&self.setup.identity.fully_qualified_name());
         drop(self.node.take());
         if let Some(spinner) = self.spinner.take() {
             if tokio::time::timeout(Duration::from_secs(2), spinner)
@@ -465,6 +529,7 @@ impl NavNode {
 
 impl Drop for NavNode {
     fn drop(&mut self) {
+        rosout::detach(&self.setup.identity.fully_qualified_name());
         for task in &self.tasks {
             task.abort();
         }
@@ -508,10 +573,26 @@ struct Inputs {
 
 type Convert<M> = fn(&Inputs, M, f64) -> Event;
 
+/// What a subscription task feeds: one of the navigator's inputs, or the TF buffer.
+#[derive(Clone, Copy, Debug)]
+enum Stream {
+    Input(InputKind),
+    Tf,
+}
+
+impl std::fmt::Display for Stream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stream::Input(input) => input.fmt(f),
+            Stream::Tf => f.write_str("tf"),
+        }
+    }
+}
+
 impl Inputs {
     /// Takes every message of `sub`, converts it and hands it over, until the subscription
     /// closes or the control thread is gone.
-    async fn run<M>(self, sub: Subscription<M>, input: InputKind, convert: Convert<M>)
+    async fn run<M>(self, sub: Subscription<M>, stream: Stream, convert: Convert<M>)
     where
         M: DeserializeOwned + 'static,
     {
@@ -528,11 +609,20 @@ impl Inputs {
                         // Not a sample: keep a failing reader from spinning.
                         tokio::time::sleep(Duration::from_millis(50)).await;
                     }
-                    Event::Rejected {
-                        input,
-                        reason: format!("undecodable message: {e}"),
-                        stamp_ns: None,
-                        received,
+                    let reason = format!("undecodable message: {e}");
+                    match stream {
+                        Stream::Input(input) => Event::Rejected {
+                            input,
+                            reason,
+                            stamp_ns: None,
+                            received,
+                        },
+                        Stream::Tf => {
+                            if let Some(n) = throttle.allow("undecodable") {
+                                log::warn!("camrl_nav: tf: {reason} ({n} more suppressed)");
+                            }
+                            continue;
+                        }
                     }
                 }
             };
@@ -542,7 +632,7 @@ impl Inputs {
                     self.dropped.fetch_add(1, Ordering::Relaxed);
                     if let Some(n) = throttle.allow("queue_full") {
                         log::warn!(
-                            "camrl_nav: control thread behind, {input} message dropped ({n} more suppressed)"
+                            "camrl_nav: control thread behind, {stream} message dropped ({n} more suppressed)"
                         );
                     }
                 }
@@ -561,27 +651,37 @@ impl Inputs {
     }
 }
 
-fn humans_event(inputs: &Inputs, msg: TrackedHumanArray, received: f64) -> Event {
-    let stamp_ns = msg.header.stamp.to_nanos();
-    match check_frame("humans", &msg.header.frame_id, &inputs.odom_frame) {
-        Ok(()) => Event::Humans {
-            input: humans_input(&msg),
-            stamp_ns,
-            received,
-        },
-        Err(e) => Inputs::rejected(InputKind::Humans, e.to_string(), stamp_ns, received),
+// Humans and goals may be in any frame: the control thread transforms them (`frames.rs`).
+
+fn humans_event(_: &Inputs, msg: TrackedHumanArray, received: f64) -> Event {
+    Event::Humans {
+        input: humans_input(&msg),
+        stamp_ns: msg.header.stamp.to_nanos(),
+        frame: msg.header.frame_id,
+        received,
     }
 }
 
-fn people_event(inputs: &Inputs, msg: People, received: f64) -> Event {
-    let stamp_ns = msg.header.stamp.to_nanos();
-    match check_frame("people", &msg.header.frame_id, &inputs.odom_frame) {
-        Ok(()) => Event::Humans {
-            input: people_input(&msg),
-            stamp_ns,
-            received,
-        },
-        Err(e) => Inputs::rejected(InputKind::Humans, e.to_string(), stamp_ns, received),
+fn people_event(_: &Inputs, msg: People, received: f64) -> Event {
+    Event::Humans {
+        input: people_input(&msg),
+        stamp_ns: msg.header.stamp.to_nanos(),
+        frame: msg.header.frame_id,
+        received,
+    }
+}
+
+fn tf_event(_: &Inputs, msg: TFMessage, _: f64) -> Event {
+    Event::Transforms {
+        transforms: msg.transforms,
+        is_static: false,
+    }
+}
+
+fn tf_static_event(_: &Inputs, msg: TFMessage, _: f64) -> Event {
+    Event::Transforms {
+        transforms: msg.transforms,
+        is_static: true,
     }
 }
 
@@ -599,18 +699,11 @@ fn odom_event(inputs: &Inputs, msg: Odometry, received: f64) -> Event {
     }
 }
 
-fn goal_event(inputs: &Inputs, msg: PoseStamped, received: f64) -> Event {
-    match check_frame("goal_pose", &msg.header.frame_id, &inputs.odom_frame) {
-        Ok(()) => Event::Goal {
-            input: goal_input(&msg),
-            received,
-        },
-        Err(e) => Inputs::rejected(
-            InputKind::Goal,
-            e.to_string(),
-            msg.header.stamp.to_nanos(),
-            received,
-        ),
+fn goal_event(_: &Inputs, msg: PoseStamped, received: f64) -> Event {
+    Event::Goal {
+        input: goal_input(&msg),
+        frame: msg.header.frame_id,
+        received,
     }
 }
 
