@@ -21,3 +21,6 @@ mod bag_replay;
 // Closed loop over DDS, separate processes: camrl_crowd_sim (lockstep) + camrl_nav (tick_on_input) reproduce the in-process evaluation case by case (ORCA, learned CAM-RL; 20 cases).
 #[cfg(feature = "ros")]
 mod closed_loop;
+// Fuzzing on stable: CDR of every subscribed type, parameter files, --ros-args, bags, model files over a committed corpus plus a bounded mutation loop; the long run of docs/reliability.md.
+#[cfg(feature = "ros")]
+mod fuzz;

@@ -59,6 +59,10 @@ use crate::nav::{
 };
 use crate::ros::{secs_from_time, ParamSource, USE_SIM_TIME};
 
+/// Most timer ticks one replay makes (≈ 5.8 days at the default 0.25 s period); a longer
+/// log-time span is refused as [`BagError::Unsupported`].
+const MAX_REPLAY_TICKS: u64 = 2_000_000;
+
 /// Topics a replay reads (fully qualified names).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ReplayTopics {
@@ -340,6 +344,20 @@ pub fn replay(
             .chain(recorded.iter().map(|(t, _)| *t))
             .max()
             .unwrap_or(start);
+        // A corrupt log time (one message at 2^63 ns) would otherwise make
+        // billions of ticks: refuse, naming the span.
+        let period_ns = TimerSchedule::new(period, start).period_ns();
+        let ticks = end.saturating_sub(start) / period_ns + 1;
+        if ticks > MAX_REPLAY_TICKS {
+            return Err(BagError::Unsupported {
+                path: bag.path().to_path_buf(),
+                what: format!(
+                    "replay of {:.0} s of log time: {ticks} control periods of {period} s, \
+                     more than {MAX_REPLAY_TICKS} (a corrupt log time?)",
+                    end.saturating_sub(start) as f64 * 1e-9
+                ),
+            });
+        }
         timer_slots(&inputs, navigator, &mut s, sim_clock, start, end)
     };
     tally(&mut s, &slots, &recorded, start, config.keep_ticks);
@@ -400,6 +418,9 @@ fn timer_slots(
         });
         // Virtual time is never late: the next deadline is one period on.
         timer.advance(tick_ns);
+        if timer.next_ns() == tick_ns {
+            break; // saturated at the end of u64 nanoseconds
+        }
     }
     slots
 }

@@ -1,0 +1,3 @@
+camrl_nav:
+  ros__parameters:
+    input_timeout: .inf

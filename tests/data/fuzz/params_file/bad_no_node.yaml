@@ -1,0 +1,2 @@
+ros__parameters:
+  max_speed: 1.0

@@ -1,0 +1,1 @@
+- camrl_nav

@@ -1,0 +1,3 @@
+camrl_nav:
+  ros__parameters:
+    max_speed: [1, 2]
