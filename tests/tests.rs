@@ -1,5 +1,8 @@
 //! Integration tests, built as one binary. Each module's purpose is on its line.
 
+// Bad input along the node's pure path (messages → conversion → Navigator): property test that every command is finite, limited, and zero within a period of stale/invalid input; 0/10 000 humans, huge coordinates, out-of-order stamps.
+#[cfg(feature = "ros")]
+mod nav_bad_input;
 // Navigation core scenarios: stale/invalid/goal output rule, limits, frames, closed loop with the simulator.
 mod nav_core;
 // Paired comparison of two real evaluations (ORCA safety space 0 vs 0.15, 20 cases): pairing, counts, Wilcoxon vs a direct computation, `camrl compare`.
@@ -24,3 +27,6 @@ mod closed_loop;
 // Fuzzing on stable: CDR of every subscribed type, parameter files, --ros-args, bags, model files over a committed corpus plus a bounded mutation loop; the long run of docs/reliability.md.
 #[cfg(feature = "ros")]
 mod fuzz;
+// Missing, corrupt and wrong model and bag files at the command line (camrl eval/sim/replay, camrl_nav): status 2, the file named, no panic, bounded time.
+#[cfg(feature = "ros")]
+mod cli_bad_files;
