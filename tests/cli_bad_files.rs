@@ -70,6 +70,7 @@ const BAD_MODELS: &[&str] = &[
     "bad_truncated.safetensors",
     "bad_garbage.safetensors",
     "bad_empty.safetensors",
+    "regression_160_layers_of_1024.safetensors",
 ];
 
 #[test]
@@ -111,6 +112,31 @@ fn eval_sim_and_camrl_nav_refuse_every_bad_model_file_with_status_2() {
         let node = run(nav, &["--ros-args", "-p", &format!("model_path:={m}")]);
         assert_clean_failure(&format!("camrl_nav {name}"), node, &name);
     }
+}
+
+/// Regression (found while writing the model fuzz target): the network of a file's metadata
+/// is built before its tensors are read, so 160 layers of 1024 cost 0.8 GB before the file
+/// was refused (10 000 layers: an out-of-memory kill). Now the layer count is refused first.
+#[test]
+fn a_model_declaring_too_many_layers_is_refused_by_its_metadata() {
+    let m = seed("model_file", "regression_160_layers_of_1024.safetensors");
+    let (code, err) = run(
+        env!("CARGO_BIN_EXE_camrl"),
+        &[
+            "eval",
+            "--policy",
+            "cadrl",
+            "--model",
+            m.to_str().unwrap(),
+            "--cases",
+            "1",
+        ],
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("value_hidden") && err.contains("160 layers") && err.contains("at most 16"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -342,6 +342,28 @@ fn cdr_seeds() -> Vec<TargetSeeds> {
     ]
 }
 
+/// "Billion laughs": nine levels of nine aliases (9^9 strings if expanded).
+fn alias_bomb() -> Vec<u8> {
+    let mut text = String::from("l0: &l0 [a, a, a, a, a, a, a, a, a]\n");
+    for i in 1..10 {
+        let refs = vec![format!("*l{}", i - 1); 9].join(", ");
+        text.push_str(&format!("l{i}: &l{i} [{refs}]\n"));
+    }
+    text.push_str("camrl_nav:\n  ros__parameters:\n    max_speed: 0.5\n");
+    text.into_bytes()
+}
+
+/// A parameter value nested 10 000 lists deep.
+fn deep_nesting() -> Vec<u8> {
+    let depth = 10_000;
+    format!(
+        "camrl_nav:\n  ros__parameters:\n    x: {}{}\n",
+        "[".repeat(depth),
+        "]".repeat(depth)
+    )
+    .into_bytes()
+}
+
 fn text_seeds() -> Vec<TargetSeeds> {
     let file = |name: &str, text: &str| (name.to_string(), text.as_bytes().to_vec());
     let repo = |path: &str| {
@@ -367,6 +389,8 @@ fn text_seeds() -> Vec<TargetSeeds> {
         file("bad_no_node.yaml", "ros__parameters:\n  max_speed: 1.0\n"),
         file("edge_alias.yaml", "a: &a [1, 2]\ncamrl_nav:\n  ros__parameters:\n    odom_frame: odom\n    x: *a\n"),
         ("bad_not_utf8.yaml".to_string(), vec![b'a', b':', b' ', 0xff, 0xfe, b'\n']),
+        ("bad_alias_bomb.yaml".to_string(), alias_bomb()),
+        ("bad_deep_nesting.yaml".to_string(), deep_nesting()),
     ];
     let args = |name: &str, argv: &[&str]| (name.to_string(), argv.join("\0").into_bytes());
     let ros_args = vec![
@@ -565,6 +589,8 @@ fn bag_seeds() -> Vec<TargetSeeds> {
             b"rosbag2_bagfile_information: [".to_vec(),
         ),
         (n("bad_empty.yaml"), vec![]),
+        (n("bad_alias_bomb.yaml"), alias_bomb()),
+        (n("bad_deep_nesting.yaml"), deep_nesting()),
     ];
     vec![("bag_mcap", mcap), ("bag_metadata", metadata)]
 }
@@ -706,6 +732,21 @@ fn model_seeds() -> Vec<TargetSeeds> {
     seeds.push((
         "bad_no_metadata.safetensors".into(),
         rewrite(&cadrl, |_| {}, Some("{}".into())),
+    ));
+    // 160 hidden layers of 1024 declared in the metadata: the reader built that network
+    // (0.8 GB) before finding the tensors missing; now the metadata is refused first.
+    let cadrl_meta = {
+        let st = SafeTensors::read_metadata(&cadrl).unwrap_or_else(|e| panic!("{e}"));
+        st.1.metadata()
+            .as_ref()
+            .and_then(|m| m.get("camrl").cloned())
+    };
+    let mut deep: serde_json::Value =
+        serde_json::from_str(&cadrl_meta.unwrap_or_default()).unwrap_or_else(|e| panic!("{e}"));
+    deep["net_config"]["value_hidden"] = serde_json::json!(vec![1024; 160]);
+    seeds.push((
+        "regression_160_layers_of_1024.safetensors".into(),
+        rewrite(&cadrl, |_| {}, Some(deep.to_string())),
     ));
     seeds.push((
         "bad_truncated.safetensors".into(),

@@ -91,6 +91,12 @@ pub trait ValueNet: Send {
 /// checked, and CAM-RL at H = 1024 already holds about 20 M parameters.
 pub const MAX_LAYER_DIM: i64 = 1024;
 
+/// Most hidden layers one list of a configuration may have (the defaults have 1–3). Same
+/// reason: a model file whose metadata listed 160 layers of 1024 made its reader allocate
+/// 0.8 GB before refusing the file, 10 000 layers would be 40 GB — a crash of the node, not an
+/// error.
+pub const MAX_LAYERS: usize = 16;
+
 /// The architecture and dimensions of a value network: what [`build`] needs, and what a model
 /// file records. Serialised with the architecture as a tag beside the dimensions, e.g.
 /// `{"architecture": "sarl", "mlp1_dims": [150, 100], ...}`; missing dimensions of the
@@ -134,6 +140,18 @@ pub enum NetConfigError {
     /// CAM-RL's own check failed.
     #[error("CamRl: {0}")]
     CamRl(#[from] cam_rl::CamRlConfigError),
+    /// A list of layer sizes is longer than [`MAX_LAYERS`].
+    #[error("{architecture:?}: `{field}` lists {len} layers, at most {max} are allowed")]
+    TooManyLayers {
+        /// Architecture of the configuration.
+        architecture: NetKind,
+        /// Field name.
+        field: &'static str,
+        /// Its number of layers.
+        len: usize,
+        /// Upper bound ([`MAX_LAYERS`]).
+        max: usize,
+    },
     /// A list of layer sizes that must produce features is empty.
     #[error("{architecture:?}: `{field}` must list at least one layer size")]
     EmptyLayers {
@@ -165,7 +183,8 @@ impl NetConfig {
         }
     }
 
-    /// Checks every layer size against `1..=MAX_LAYER_DIM`. For CAM-RL, whose config lives in
+    /// Checks every layer size against `1..=MAX_LAYER_DIM` and every list against
+    /// [`MAX_LAYERS`]. For CAM-RL, whose config lives in
     /// [`cam_rl`], that is [`CamRlConfig::validate`] plus the upper bound on every integer of
     /// its serialised form (including list entries).
     pub fn validate(&self) -> Result<(), NetConfigError> {
@@ -182,7 +201,19 @@ impl NetConfig {
                 })
             }
         };
+        let check_len = |field: &'static str, dims: &[i64]| {
+            if dims.len() > MAX_LAYERS {
+                return Err(NetConfigError::TooManyLayers {
+                    architecture: arch,
+                    field,
+                    len: dims.len(),
+                    max: MAX_LAYERS,
+                });
+            }
+            Ok(())
+        };
         let check_list = |field: &'static str, dims: &[i64], non_empty: bool| {
+            check_len(field, dims)?;
             if non_empty && dims.is_empty() {
                 return Err(NetConfigError::EmptyLayers {
                     architecture: arch,
@@ -195,6 +226,9 @@ impl NetConfig {
         };
         match self {
             NetConfig::CamRl(c) => {
+                check_len("interaction_dims", &c.interaction_dims)?;
+                check_len("value_dims", &c.value_dims)?;
+                check_len("score_dims", &c.score_dims)?;
                 c.validate()?;
                 // `CamRlConfig::validate` checks the lower bound; the upper one is ours.
                 let json = serde_json::to_value(c).unwrap_or(serde_json::Value::Null);
@@ -323,6 +357,29 @@ mod tests {
             cfg.validate(),
             Err(NetConfigError::DimOutOfRange { .. })
         ));
+        let cfg = NetConfig::Cadrl(CadrlConfig {
+            value_hidden: vec![8; MAX_LAYERS + 1],
+        });
+        let err = cfg.validate().unwrap_err();
+        assert!(
+            matches!(err, NetConfigError::TooManyLayers { field: "value_hidden", len, .. } if len == MAX_LAYERS + 1),
+            "{err}"
+        );
+        let cfg = NetConfig::CamRl(CamRlConfig {
+            value_dims: vec![8; MAX_LAYERS + 1],
+            ..Default::default()
+        });
+        assert!(matches!(
+            cfg.validate(),
+            Err(NetConfigError::TooManyLayers {
+                field: "value_dims",
+                ..
+            })
+        ));
+        let cfg = NetConfig::Cadrl(CadrlConfig {
+            value_hidden: vec![8; MAX_LAYERS],
+        });
+        assert!(cfg.validate().is_ok());
         let cam = |hidden| {
             NetConfig::CamRl(CamRlConfig {
                 hidden,
