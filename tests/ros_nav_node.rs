@@ -8,6 +8,7 @@
 //! random CAM-RL model file.
 
 mod binary;
+mod faults;
 mod harness;
 
 use std::time::{Duration, Instant};
