@@ -11,6 +11,7 @@
 //!    ([`Driver::lockstep`] or [`Driver::free_running`]), validate and rotate it;
 //! 3. [`Driver::end_episode`]: log, `~/episode`, recording time offset.
 
+use std::f64::consts::PI;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -23,6 +24,7 @@ use super::messages::{
 use super::node::{eval_spec, ReceivedCommand, SimNodeError, SimRecorder, SimRun};
 use super::params::CrowdSimConfig;
 use crate::eval::EvalReport;
+use crate::geometry::wrap_angle;
 use crate::ros::msgs::camrl_msgs::TrackedHumanArray;
 use crate::ros::msgs::geometry_msgs::{PoseStamped, Twist};
 use crate::ros::msgs::nav_msgs::Odometry;
@@ -369,6 +371,11 @@ impl RobotPolicy for Driver<'_> {
             self.replaced += 1;
         }
         self.yaw += yaw_rate * obs.time_step;
+        if !(-PI..=PI).contains(&self.yaw) {
+            // A huge finite yaw rate would otherwise add up to ∞ in a few steps (NaN
+            // orientation, every later command replaced). Within (-π, π] nothing changes.
+            self.yaw = wrap_angle(self.yaw);
+        }
         Ok(velocity_odom)
     }
 }

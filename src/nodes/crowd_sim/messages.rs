@@ -18,7 +18,8 @@
 //!    yaw into the odom frame and applied for one Δt; `angular.z` turns the base (camrl_nav
 //!    always sends 0, so `base_link` stays aligned with `odom`, yaw 0, which makes the frame
 //!    round trip exact: `cos 0 = 1`, `sin 0 = 0`);
-//! 3. a command with a non-finite planar component is replaced by zero (and reported).
+//! 3. a command with a non-finite planar component, or one that overflows when rotated into
+//!    odom, is replaced by zero (and reported).
 
 use crate::geometry::Vec2;
 use crate::nav::{base_to_odom, odom_to_base, GoalInput, HumansInput, OdomInput};
@@ -189,12 +190,17 @@ pub struct SimCommand {
 /// The velocity a holonomic base at heading `yaw` (rad) takes from `cmd` (base frame):
 /// `linear.x/y` rotated into odom, `angular.z` as the yaw rate; other components (a planar
 /// base has no z, roll or pitch) are ignored. A non-finite used component makes the whole
-/// command zero, with `replaced` set.
+/// command zero, with `replaced` set — as does a finite one too large to rotate (found by
+/// fuzzing: `linear` = (1.3e308, 1.7e308) overflows to ∞ in odom, which the world refuses).
 pub fn sim_command(cmd: &Twist, yaw: f64) -> SimCommand {
     let used = [cmd.linear.x, cmd.linear.y, cmd.angular.z];
-    if used.iter().all(|v| v.is_finite()) {
+    let velocity_odom = twist_velocity_odom(cmd, yaw);
+    let finite = used.iter().all(|v| v.is_finite())
+        && velocity_odom.x.is_finite()
+        && velocity_odom.y.is_finite();
+    if finite {
         SimCommand {
-            velocity_odom: twist_velocity_odom(cmd, yaw),
+            velocity_odom,
             yaw_rate: cmd.angular.z,
             replaced: false,
         }
@@ -294,6 +300,10 @@ mod tests {
             assert!(c.replaced);
             assert_eq!((c.velocity_odom, c.yaw_rate), (Vec2::zeros(), 0.0));
         }
+        // Finite but too large to rotate into odom (a fuzzing finding): replaced too.
+        let c = sim_command(&twist(1.3e308, 1.7e308, 0.0), 0.3);
+        assert!(c.replaced, "{c:?}");
+        assert_eq!(c.velocity_odom, Vec2::zeros());
         // A NaN in a component a planar base does not use is harmless.
         let mut t = twist(0.5, 0.0, 0.0);
         t.linear.z = f64::NAN;
