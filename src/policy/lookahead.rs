@@ -339,21 +339,21 @@ impl Lookahead {
             let horizon = self.config.collision_horizon;
             if horizon > 0.0 {
                 // a step that reaches the goal ends the episode: nothing to hold
-                let contact = (!reached_goal)
-                    .then(|| {
-                        obs.humans
-                            .iter()
-                            .filter_map(|h| {
-                                time_to_contact(
-                                    &(h.position - robot.position),
-                                    &(h.velocity - v),
-                                    h.radius + robot.radius,
-                                    horizon,
-                                )
-                            })
-                            .fold(f64::INFINITY, f64::min)
-                    })
-                    .unwrap_or(f64::INFINITY);
+                let contact = if reached_goal {
+                    f64::INFINITY
+                } else {
+                    obs.humans
+                        .iter()
+                        .filter_map(|h| {
+                            time_to_contact(
+                                &(h.position - robot.position),
+                                &(h.velocity - v),
+                                h.radius + robot.radius,
+                                horizon,
+                            )
+                        })
+                        .fold(f64::INFINITY, f64::min)
+                };
                 self.contacts.push(contact);
             }
             if let Some(b) = &bound {
