@@ -189,8 +189,8 @@ fn finite(values: &[f64]) -> bool {
 struct Seen {
     received: Option<f64>,
     stamp: f64,
-    /// The last message was known-bad by construction: wrong frame, non-finite checked
-    /// value or absurd speed.
+    /// The last message was known-bad by construction: wrong frame or a non-finite checked
+    /// value (a bad track alone is dropped, not bad).
     bad: bool,
 }
 
@@ -208,7 +208,7 @@ impl Seen {
 
 /// Delivers `m` at ROS time `now` (steady `now + STEADY_OFFSET`) as `camrl_nav` would, and
 /// returns which input it was, whether it is known-bad, and its stamp offset from `now`.
-fn deliver(nav: &mut Navigator, cfg: &NavConfig, m: &Msg, now: f64) -> (usize, bool, f64) {
+fn deliver(nav: &mut Navigator, m: &Msg, now: f64) -> (usize, bool, f64) {
     let received = now + STEADY_OFFSET;
     match m {
         Msg::Odom {
@@ -272,14 +272,10 @@ fn deliver(nav: &mut Navigator, cfg: &NavConfig, m: &Msg, now: f64) -> (usize, b
                     })
                     .collect(),
             };
+            // A bad track (non-finite, too fast, too large) is dropped and counted, the rest of
+            // the message used: only a message in the wrong frame is bad as a whole.
             let frame_ok = check_frame("humans", &msg.header.frame_id, ODOM_FRAME).is_ok();
-            let radius_bad = |r: f32| r > 0.0 && f64::from(r) > camrl::nav::MAX_TRACK_RADIUS;
-            let bad = !frame_ok
-                || humans.iter().any(|h| {
-                    !finite(&[h.x, h.y, h.vx, h.vy])
-                        || h.vx.hypot(h.vy) > cfg.max_human_speed
-                        || radius_bad(h.radius)
-                });
+            let bad = !frame_ok;
             let input = if frame_ok {
                 humans_input(&msg)
             } else {
@@ -377,7 +373,7 @@ fn run(policy: PolicyChoice, steps: Vec<Vec<Msg>>) -> Result<(), TestCaseError> 
     for (k, msgs) in steps.iter().enumerate() {
         let now = T0 + cfg.control_period * k as f64;
         for m in msgs {
-            let (slot, bad, dt) = deliver(&mut nav, &cfg, m, now);
+            let (slot, bad, dt) = deliver(&mut nav, m, now);
             seen[slot] = Seen {
                 received: Some(now + STEADY_OFFSET),
                 stamp: now + dt,
@@ -385,7 +381,12 @@ fn run(policy: PolicyChoice, steps: Vec<Vec<Msg>>) -> Result<(), TestCaseError> 
             };
         }
         let steady = now + STEADY_OFFSET;
-        let must_stop = seen.iter().any(|s| s.must_stop(now, cfg.input_timeout));
+        // the goal ages by its own `goal_timeout` (default ∞: a goal sent once stays valid)
+        let timeouts = [cfg.input_timeout, cfg.input_timeout, cfg.goal_timeout];
+        let must_stop = seen
+            .iter()
+            .zip(timeouts)
+            .any(|(s, timeout)| s.must_stop(now, timeout));
         let out = nav.tick(NavTime { stamp: now, steady });
         check_tick(&cfg, &out, prev.as_ref(), must_stop)?;
         prev = Some(out);
@@ -449,14 +450,15 @@ proptest! {
 }
 
 /// The property holds in a run that certainly commands, then goes stale, then gets a NaN
-/// (so the proptest above cannot pass by never reaching a command).
+/// odometry (so the proptest above cannot pass by never reaching a command); a NaN track on
+/// the way is dropped, not a reason to stop.
 #[test]
 fn a_healthy_run_commands_then_stops_on_silence_and_on_nan() {
     let mut steps: Vec<Vec<Msg>> = (0..6).map(|_| healthy()).collect();
     steps.extend((0..4).map(|_| Vec::new()));
     steps.extend((0..4).map(|_| healthy()));
-    let mut nan = healthy();
-    nan.push(Msg::Humans {
+    let mut nan_track = healthy();
+    nan_track.push(Msg::Humans {
         frame: "odom",
         dt: 0.0,
         humans: vec![Human {
@@ -468,7 +470,19 @@ fn a_healthy_run_commands_then_stops_on_silence_and_on_nan() {
             radius: 0.3,
         }],
     });
-    steps.push(nan);
+    steps.push(nan_track);
+    let mut nan_odom = healthy();
+    nan_odom.push(Msg::Odom {
+        frame: "odom",
+        child: "base_link",
+        dt: 0.0,
+        x: f64::NAN,
+        y: 0.0,
+        yaw: 0.3,
+        vx: 0.2,
+        vy: 0.0,
+    });
+    steps.push(nan_odom);
     run(PolicyChoice::Orca, steps.clone()).expect("the property");
 
     // And the actions are what the property implies: commands, one zero, silence, commands.
@@ -479,7 +493,7 @@ fn a_healthy_run_commands_then_stops_on_silence_and_on_nan() {
     for (k, msgs) in steps.iter().enumerate() {
         let now = T0 + cfg.control_period * k as f64;
         for m in msgs {
-            deliver(&mut nav, &cfg, m, now);
+            deliver(&mut nav, m, now);
         }
         let out = nav.tick(NavTime {
             stamp: now,
@@ -494,7 +508,7 @@ fn a_healthy_run_commands_then_stops_on_silence_and_on_nan() {
     let actions: String = actions.into_iter().collect();
     // Silence at steps 6..10: stale after input_timeout 0.5 s = 2 periods, so the zero comes
     // at step 8 (age 0.5 s is not yet stale; 0.75 s is).
-    assert_eq!(actions, "CCCCCCCCZ.CCCCZ", "actions per period");
+    assert_eq!(actions, "CCCCCCCCZ.CCCCCZ", "actions per period");
 }
 
 /// The crowd of a tracker gone wild: `n` humans on a grid around the robot, ids repeating.
@@ -658,7 +672,7 @@ fn out_of_order_stamps_within_the_timeout_keep_commanding() {
     for (k, msgs) in steps.iter().enumerate() {
         let now = T0 + cfg.control_period * k as f64;
         for m in msgs {
-            deliver(&mut nav, &cfg, m, now);
+            deliver(&mut nav, m, now);
         }
         let out = nav.tick(NavTime {
             stamp: now,

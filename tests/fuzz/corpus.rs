@@ -196,16 +196,17 @@ fn cdr_seeds() -> Vec<TargetSeeds> {
             n("valid_huge_coordinates.bin"),
             humans("odom", vec![tracked(1, 1e300, -1e300, 0.0, 0.3)]),
         ),
+        // a bad track is dropped (and counted), the message is used
         (
-            n("bad_nan_position.bin"),
+            n("valid_dropped_nan_position.bin"),
             humans("odom", vec![tracked(1, f64::NAN, 0.0, 0.0, 0.3)]),
         ),
         (
-            n("bad_infinite_velocity.bin"),
+            n("valid_dropped_infinite_velocity.bin"),
             humans("odom", vec![tracked(1, 0.0, 0.0, f64::INFINITY, 0.3)]),
         ),
         (
-            n("bad_radius_1e6.bin"),
+            n("valid_dropped_radius_1e6.bin"),
             humans("odom", vec![tracked(1, 0.0, 0.0, 0.0, 1e6)]),
         ),
         (n("bad_frame_map.bin"), humans("map", two)),
@@ -251,8 +252,9 @@ fn cdr_seeds() -> Vec<TargetSeeds> {
             n("valid_duplicate_names.bin"),
             people("odom", vec![person("bob", 1.0), person("bob", 1.5)]),
         ),
+        // a bad person is dropped (and counted), the message is used
         (
-            n("bad_nan.bin"),
+            n("valid_dropped_nan.bin"),
             people("odom", vec![person("x", f64::NAN)]),
         ),
         (
