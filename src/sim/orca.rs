@@ -361,6 +361,11 @@ fn linear_program1(
         }
     }
 
+    // Non-finite input (a broken odometry driver's 1e300 velocity overflows the lines) leaves
+    // no interval: infeasible, never a panic in `clamp`.
+    if t_left.is_nan() || t_right.is_nan() {
+        return None;
+    }
     let t = match objective {
         // Farthest along the direction: one extreme of the interval.
         Objective::Direction(d) if d.dot(&line.direction) > 0.0 => t_right,

@@ -700,3 +700,22 @@ proptest! {
         }
     }
 }
+
+/// A robot velocity of 1e300 (finite, as a broken odometry driver may report it) overflows
+/// ORCA's lines to ∞ and NaN: the solver must return (whatever it returns), not panic. Found
+/// by `tests/nav_bad_input.rs`.
+#[test]
+fn overflowing_input_does_not_panic() {
+    let mut me = agent(vec2(0.0, -1.63), vec2(6.0, 0.0), 1.0);
+    me.velocity = vec2(1e300, 0.0);
+    let others = [ObservableState {
+        position: vec2(0.0, -10.2),
+        velocity: Vec2::zeros(),
+        radius: RADIUS,
+    }];
+    let params = OrcaParams::default();
+    let mut solver = OrcaSolver::new();
+    for pref in [vec2(1.0, 0.0), vec2(0.0, 0.0), vec2(f64::NAN, 0.0)] {
+        let _ = solver.compute_velocity(&me, &others, pref, &params, DT);
+    }
+}
