@@ -43,6 +43,8 @@ rl:
   store_timeouts: false
   timeout_penalty: null
   targets: td
+  demonstrations_kept: 0
   value_bound: true
   lookahead_humans: constant_velocity
   lookahead_value_after_terminal: false
+  lookahead_collision_horizon: 1.5
