@@ -193,11 +193,13 @@ pub struct Lookahead {
 impl Lookahead {
     /// Valid discount factor γ.
     pub const GAMMA: Range = Range::open_closed(0.0, 1.0);
+    /// Valid collision horizon, s.
+    pub const COLLISION_HORIZON: Range = Range::NON_NEGATIVE;
 
     /// Validates `config` and builds the engine.
     pub fn new(config: &LookaheadConfig) -> Result<Self, LookaheadConfigError> {
         Self::GAMMA.check("gamma", config.gamma)?;
-        Range::NON_NEGATIVE.check("collision_horizon", config.collision_horizon)?;
+        Self::COLLISION_HORIZON.check("collision_horizon", config.collision_horizon)?;
         if let Some(l) = &config.robot_limits {
             l.validate()?;
         }
@@ -241,7 +243,7 @@ impl Lookahead {
 
     /// Sets [`LookaheadConfig::collision_horizon`] (validated: finite, ≥ 0).
     pub fn set_collision_horizon(&mut self, seconds: f64) -> Result<(), LookaheadConfigError> {
-        Range::NON_NEGATIVE.check("collision_horizon", seconds)?;
+        Self::COLLISION_HORIZON.check("collision_horizon", seconds)?;
         self.config.collision_horizon = seconds;
         Ok(())
     }

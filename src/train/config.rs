@@ -394,7 +394,7 @@ impl TrainConfig {
         Range::NON_NEGATIVE.check("imitation.safety_space", il.safety_space)?;
         let rl = &self.rl;
         Range::POSITIVE.check("rl.learning_rate", rl.learning_rate)?;
-        Range::NON_NEGATIVE.check(
+        Lookahead::COLLISION_HORIZON.check(
             "rl.lookahead_collision_horizon",
             rl.lookahead_collision_horizon,
         )?;

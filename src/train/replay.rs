@@ -49,9 +49,7 @@ impl ReplayMemory {
     pub fn pin(&mut self, k: usize) -> usize {
         let k = k.min(self.len).min(self.capacity.saturating_sub(1));
         self.pinned = k;
-        if self.next < k {
-            self.next = k % self.capacity.max(1);
-        }
+        self.next = self.next.max(k);
         k
     }
 
