@@ -84,6 +84,12 @@ pub struct LookaheadConfig {
     /// closing at 1–2 m/s under an acceleration limit.
     #[serde(default)]
     pub collision_horizon: f64,
+    /// Clearance the collision horizon keeps from every human's surface, m (default: `0`:
+    /// contact only; range `[0, ∞)`): the humans' velocities change over the horizon, and a
+    /// held action that only grazes a human held at constant velocity often touches the real
+    /// one.
+    #[serde(default)]
+    pub collision_margin: f64,
 }
 
 /// Speed and acceleration limits of a holonomic base (the node's `max_speed`, `max_accel`).
@@ -129,6 +135,7 @@ impl Default for LookaheadConfig {
             robot_limits: None,
             value_bound: false,
             collision_horizon: 0.0,
+            collision_margin: 0.0,
         }
     }
 }
@@ -195,11 +202,14 @@ impl Lookahead {
     pub const GAMMA: Range = Range::open_closed(0.0, 1.0);
     /// Valid collision horizon, s.
     pub const COLLISION_HORIZON: Range = Range::NON_NEGATIVE;
+    /// Valid collision margin, m.
+    pub const COLLISION_MARGIN: Range = Range::NON_NEGATIVE;
 
     /// Validates `config` and builds the engine.
     pub fn new(config: &LookaheadConfig) -> Result<Self, LookaheadConfigError> {
         Self::GAMMA.check("gamma", config.gamma)?;
         Self::COLLISION_HORIZON.check("collision_horizon", config.collision_horizon)?;
+        Self::COLLISION_MARGIN.check("collision_margin", config.collision_margin)?;
         if let Some(l) = &config.robot_limits {
             l.validate()?;
         }
@@ -245,6 +255,13 @@ impl Lookahead {
     pub fn set_collision_horizon(&mut self, seconds: f64) -> Result<(), LookaheadConfigError> {
         Self::COLLISION_HORIZON.check("collision_horizon", seconds)?;
         self.config.collision_horizon = seconds;
+        Ok(())
+    }
+
+    /// Sets [`LookaheadConfig::collision_margin`] (validated: finite, ≥ 0).
+    pub fn set_collision_margin(&mut self, metres: f64) -> Result<(), LookaheadConfigError> {
+        Self::COLLISION_MARGIN.check("collision_margin", metres)?;
+        self.config.collision_margin = metres;
         Ok(())
     }
 
@@ -339,6 +356,7 @@ impl Lookahead {
             let d_g = (robot.goal - position).norm();
             let reached_goal = d_g < robot.radius;
             let horizon = self.config.collision_horizon;
+            let margin = self.config.collision_margin;
             if horizon > 0.0 {
                 // a step that reaches the goal ends the episode: nothing to hold
                 let contact = if reached_goal {
@@ -350,7 +368,7 @@ impl Lookahead {
                             time_to_contact(
                                 &(h.position - robot.position),
                                 &(h.velocity - v),
-                                h.radius + robot.radius,
+                                h.radius + robot.radius + margin,
                                 horizon,
                             )
                         })
@@ -786,6 +804,43 @@ mod tests {
         }
         assert!(Lookahead::new(&LookaheadConfig {
             collision_horizon: f64::NAN,
+            ..Default::default()
+        })
+        .is_err());
+    }
+
+    #[test]
+    fn the_collision_margin_keeps_clear_of_a_human_that_would_only_be_grazed() {
+        let r = robot((0.0, 10.0));
+        // walking down beside the straight line, 0.7 m to the side: held at constant velocity
+        // the discs (radii sum 0.6 m) never touch; with a 0.2 m margin the straight action
+        // comes within 0.8 m when 3 − 2t = √(0.8² − 0.7²), t ≈ 1.31 s
+        let humans = [crate::testutil::human((0.7, 3.0), (0.0, -1.0))];
+        let straight = ActionSpace::default()
+            .index_of(Action::Move {
+                heading: 4,
+                speed: 4,
+            })
+            .unwrap();
+        let with = |margin: f64| {
+            let mut l = Lookahead::new(&LookaheadConfig {
+                collision_horizon: 1.5,
+                collision_margin: margin,
+                ..Default::default()
+            })
+            .unwrap();
+            let best = l.evaluate(&Toward, &obs(&r, &humans)).unwrap();
+            (best, l.contacts()[straight])
+        };
+        let (best, contact) = with(0.0);
+        assert_eq!(best, straight);
+        assert!(contact.is_infinite());
+        let (best, contact) = with(0.2);
+        let expected = (3.0 - (0.8f64.powi(2) - 0.7f64.powi(2)).sqrt()) / 2.0;
+        assert!((contact - expected).abs() < 1e-9, "{contact} vs {expected}");
+        assert_ne!(best, straight);
+        assert!(Lookahead::new(&LookaheadConfig {
+            collision_margin: -0.1,
             ..Default::default()
         })
         .is_err());

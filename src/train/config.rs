@@ -19,6 +19,20 @@ pub enum OptimizerKind {
     Adam,
 }
 
+/// Who gives the imitation phase its demonstrations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Demonstrator {
+    /// The ORCA robot (the paper's).
+    #[default]
+    Orca,
+    /// The oracle (`policy::Oracle`): a space-time search through the humans' known future,
+    /// valid because the robot is invisible during training. Its returns are those of a
+    /// near-shortest collision-free crossing, which ORCA's cautious ones are not
+    /// (docs/decisions.md).
+    Oracle,
+}
+
 /// Imitation-learning phase (DESIGN §5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -29,7 +43,10 @@ pub struct ImitationConfig {
     pub epochs: usize,
     /// Learning rate (default: `0.01`).
     pub learning_rate: f64,
-    /// The demonstrator's ORCA safety space, m (default: `0.15`).
+    /// The demonstrator (default: `orca`).
+    pub demonstrator: Demonstrator,
+    /// The demonstrator's margin, m: ORCA's safety space, or the oracle's clearance from every
+    /// human's surface (default: `0.15`).
     pub safety_space: f64,
     /// Start from this model file's weights instead of fitting them: the demonstrations are
     /// still collected (they fill the replay memory as in a full run), the epochs are skipped
@@ -47,6 +64,7 @@ impl Default for ImitationConfig {
             episodes: 3000,
             epochs: 50,
             learning_rate: 0.01,
+            demonstrator: Demonstrator::Orca,
             safety_space: 0.15,
             from_model: None,
             limited_demonstrator: false,
@@ -109,6 +127,9 @@ pub struct RlConfig {
     /// The lookahead's collision horizon, s, in training and in the model file (default:
     /// `0`, off); see [`LookaheadConfig::collision_horizon`].
     pub lookahead_collision_horizon: f64,
+    /// The collision horizon's clearance from every human, m, in training and in the model
+    /// file (default: `0`); see [`LookaheadConfig::collision_margin`].
+    pub lookahead_collision_margin: f64,
 }
 
 /// The value target of a stored RL state.
@@ -212,6 +233,7 @@ impl Default for RlConfig {
             lookahead_humans: HumanPrediction::ConstantVelocity,
             lookahead_value_after_terminal: true,
             lookahead_collision_horizon: 0.0,
+            lookahead_collision_margin: 0.0,
         }
     }
 }
@@ -366,6 +388,7 @@ impl TrainConfig {
             robot_limits: self.robot_limits,
             value_bound: self.rl.value_bound,
             collision_horizon: self.rl.lookahead_collision_horizon,
+            collision_margin: self.rl.lookahead_collision_margin,
             ..LookaheadConfig::for_sim(&self.train_sim_config())
         }
     }
@@ -397,6 +420,10 @@ impl TrainConfig {
         Lookahead::COLLISION_HORIZON.check(
             "rl.lookahead_collision_horizon",
             rl.lookahead_collision_horizon,
+        )?;
+        Lookahead::COLLISION_MARGIN.check(
+            "rl.lookahead_collision_margin",
+            rl.lookahead_collision_margin,
         )?;
         if rl.targets == TargetKind::GreedyBackup
             && (rl.store_timeouts || rl.timeout_penalty.is_some())
@@ -437,6 +464,20 @@ impl TrainConfig {
             return Err(ConfigError::Conflict(
                 "imitation.limited_demonstrator needs robot_limits",
             ));
+        }
+        if self.imitation.demonstrator == Demonstrator::Oracle {
+            if self.imitation.limited_demonstrator {
+                return Err(ConfigError::Conflict(
+                    "imitation.demonstrator oracle plans without acceleration limits; \
+                     imitation.limited_demonstrator must be false",
+                ));
+            }
+            if self.train_sim_config().robot_visible {
+                return Err(ConfigError::Conflict(
+                    "imitation.demonstrator oracle needs the humans to ignore the robot \
+                     (train_sim.robot_visible false)",
+                ));
+            }
         }
         if let Some(l) = &self.robot_limits {
             l.validate().map_err(ConfigError::RobotLimits)?;

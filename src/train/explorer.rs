@@ -135,6 +135,7 @@ pub fn sample_episode(
     let mut backups = Vec::new();
     let mut sim = Simulator::new();
     policy.reset();
+    policy.begin_episode(world, cfg)?;
     let mut states = Vec::new();
     let mut rewards = Vec::new();
     let mut humans = Vec::with_capacity(world.humans.len());

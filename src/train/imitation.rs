@@ -1,10 +1,11 @@
-//! Imitation learning from the ORCA demonstrator: collect demonstrations (in parallel: pure
-//! simulation, no networks), store (state, return) pairs, then fit the value network by MSE.
+//! Imitation learning: collect demonstrations of the ORCA robot or of the oracle (in parallel:
+//! pure simulation, no networks), store (state, return) pairs, then fit the value network by
+//! MSE.
 
-use super::config::TrainConfig;
+use super::config::{Demonstrator, TrainConfig};
 use super::explorer::{return_targets, sample_episode, EpisodeError};
 use super::replay::ReplayMemory;
-use crate::policy::Limited;
+use crate::policy::{Limited, Oracle, OracleConfig};
 use crate::sim::{case_seed, scenario, OrcaParams, OrcaRobot, Outcome, Phase, RobotPolicy};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -22,7 +23,7 @@ pub struct DemoStats {
     pub transitions: usize,
 }
 
-/// Runs `cfg.imitation.episodes` ORCA episodes on the training seeds (2000 + i) with
+/// Runs `cfg.imitation.episodes` episodes of the demonstrator on the training seeds (2000 + i) with
 /// `threads` workers and stores every success and collision episode's (state, return) pairs.
 pub fn collect_demonstrations(
     cfg: &TrainConfig,
@@ -47,10 +48,16 @@ pub fn collect_demonstrations(
     std::thread::scope(|s| {
         for _ in 0..threads.max(1) {
             s.spawn(|| {
-                let orca = OrcaRobot::new(params);
+                let demonstrator: Box<dyn RobotPolicy> = match cfg.imitation.demonstrator {
+                    Demonstrator::Orca => Box::new(OrcaRobot::new(params)),
+                    Demonstrator::Oracle => Box::new(Oracle::new(OracleConfig {
+                        clearance: cfg.imitation.safety_space,
+                        ..OracleConfig::default()
+                    })),
+                };
                 let mut robot: Box<dyn RobotPolicy> = match limits {
-                    None => Box::new(orca),
-                    Some(l) => match Limited::new(Box::new(orca), l) {
+                    None => demonstrator,
+                    Some(l) => match Limited::new(demonstrator, l) {
                         Ok(limited) => Box::new(limited),
                         Err(e) => {
                             if let Ok(mut g) = failure.lock() {
@@ -112,4 +119,45 @@ pub fn collect_demonstrations(
         memory.push(&ep.states, &return_targets(&ep.rewards, discount));
     }
     Ok(stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::policy::VelocityLimits;
+
+    #[test]
+    fn the_oracle_demonstrates_near_straight_crossings() {
+        let mut cfg = TrainConfig::default();
+        cfg.humans = 5;
+        cfg.imitation.episodes = 12;
+        cfg.imitation.demonstrator = Demonstrator::Oracle;
+        cfg.validate().unwrap();
+        let mut memory = ReplayMemory::new(10_000, cfg.humans);
+        let bar = indicatif::ProgressBar::hidden();
+        let stats = collect_demonstrations(&cfg, &mut memory, 2, &bar).unwrap();
+        assert_eq!(memory.len(), stats.transitions);
+        // It plans through the known future: every case crossed, none collided ...
+        assert_eq!((stats.kept, stats.successes), (12, 12), "{stats:?}");
+        // ... in close to the straight line's 63 steps of 0.25 s (16 m at 1 m/s), where ORCA's
+        // yielding takes ~90.
+        assert!(stats.transitions <= 12 * 70, "{stats:?}");
+    }
+
+    #[test]
+    fn the_oracle_refuses_a_visible_robot_or_a_limited_demonstrator() {
+        let mut cfg = TrainConfig::default();
+        cfg.imitation.demonstrator = Demonstrator::Oracle;
+        cfg.validate().unwrap();
+        let mut visible = cfg.clone();
+        visible.train_sim.robot_visible = Some(true);
+        assert!(visible.validate().is_err());
+        let mut limited = cfg;
+        limited.robot_limits = Some(VelocityLimits {
+            max_speed: 1.0,
+            max_accel: 2.0,
+        });
+        limited.imitation.limited_demonstrator = true;
+        assert!(limited.validate().is_err());
+    }
 }

@@ -14,7 +14,8 @@ mod schedule;
 mod trainer;
 
 pub use config::{
-    ConfigError, ImitationConfig, OptimizerKind, RlConfig, TargetKind, TrainConfig, TrainSimConfig,
+    ConfigError, Demonstrator, ImitationConfig, OptimizerKind, RlConfig, TargetKind, TrainConfig,
+    TrainSimConfig,
 };
 pub use explorer::{
     mc_targets, return_targets, sample_episode, td_targets, EpisodeError, GreedyBackup,

@@ -137,6 +137,27 @@ pub struct PolicyArgs {
     /// seconds while another action stays clear (overrides the model's; 0 = off).
     #[arg(long, value_name = "SECONDS")]
     pub collision_horizon: Option<f64>,
+    /// Learned policies: the collision horizon's clearance from every human, m (overrides the
+    /// model's).
+    #[arg(long, value_name = "METRES")]
+    pub collision_margin: Option<f64>,
+}
+
+impl Default for PolicyArgs {
+    /// ORCA with no safety space and nothing overridden: what the flags give when left out.
+    fn default() -> Self {
+        PolicyArgs {
+            policy: "orca".into(),
+            model: None,
+            safety_space: 0.0,
+            nav_params: None,
+            forecast: false,
+            no_value_after_terminal: false,
+            goal_first: false,
+            collision_horizon: None,
+            collision_margin: None,
+        }
+    }
 }
 
 impl PolicyArgs {
@@ -212,6 +233,9 @@ impl PolicyArgs {
         if let Some(h) = self.collision_horizon.filter(|h| *h > 0.0) {
             name.push_str(&format!("_horizon{h}s"));
         }
+        if let Some(m) = self.collision_margin.filter(|m| *m > 0.0) {
+            name.push_str(&format!("_margin{m}m"));
+        }
         if self.nav_params.is_some() {
             name.push_str("_deployed");
         }
@@ -275,6 +299,9 @@ impl PreparedPolicy {
                 }
                 if let Some(h) = a.collision_horizon {
                     policy.set_collision_horizon(h)?;
+                }
+                if let Some(m) = a.collision_margin {
+                    policy.set_collision_margin(m)?;
                 }
                 policy.set_robot_limits(self.limits)?;
                 Ok(Box::new(policy))

@@ -261,11 +261,7 @@ fn replay_policy(
         policy: policy_name,
         model: a.model.clone(),
         safety_space: a.safety_space,
-        nav_params: None,
-        forecast: false,
-        no_value_after_terminal: false,
-        goal_first: false,
-        collision_horizon: None,
+        ..PolicyArgs::default()
     };
     policy_args
         .prepare_with(&SimConfig::preset(preset), model)?

@@ -166,11 +166,7 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
         policy: "orca".into(),
         model: None,
         safety_space: a.orca_safety_space,
-        nav_params: None,
-        forecast: false,
-        no_value_after_terminal: false,
-        goal_first: false,
-        collision_horizon: None,
+        ..PolicyArgs::default()
     }];
     // The reference row "what any policy could achieve here": only for an invisible robot,
     // whose crowd has a fixed future.
@@ -181,13 +177,7 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
     } else {
         methods.push(PolicyArgs {
             policy: ORACLE.into(),
-            model: None,
-            safety_space: 0.0,
-            nav_params: None,
-            forecast: false,
-            no_value_after_terminal: false,
-            goal_first: false,
-            collision_horizon: None,
+            ..PolicyArgs::default()
         });
     }
     let mut skipped = Vec::new();
@@ -198,11 +188,7 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
                 policy: name.into(),
                 model: Some(path),
                 safety_space: a.orca_safety_space,
-                nav_params: None,
-                forecast: false,
-                no_value_after_terminal: false,
-                goal_first: false,
-                collision_horizon: None,
+                ..PolicyArgs::default()
             });
         } else {
             skipped.push(name.to_string());

@@ -155,6 +155,11 @@ impl LookaheadPolicy {
         self.engine.set_collision_horizon(seconds)
     }
 
+    /// Sets [`super::LookaheadConfig::collision_margin`].
+    pub fn set_collision_margin(&mut self, metres: f64) -> Result<(), LookaheadConfigError> {
+        self.engine.set_collision_margin(metres)
+    }
+
     /// Sets [`LookaheadConfig::robot_limits`] (the base's speed and acceleration limits).
     pub fn set_robot_limits(
         &mut self,
