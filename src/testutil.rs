@@ -24,6 +24,15 @@ pub fn agent(position: (f64, f64), velocity: (f64, f64), goal: (f64, f64)) -> Ag
     }
 }
 
+/// An agent at rest at `position` bound for `goal` at preferred speed `v_pref` (radius 0.3 m,
+/// heading 0): the simulator's and the crowd models' tests.
+pub fn agent_at_rest(position: Vec2, goal: Vec2, v_pref: f64) -> AgentState {
+    AgentState {
+        v_pref,
+        ..agent((position.x, position.y), (0.0, 0.0), (goal.x, goal.y))
+    }
+}
+
 /// A robot at rest at the origin, bound for `goal`.
 pub fn robot_to(goal: (f64, f64)) -> AgentState {
     agent((0.0, 0.0), (0.0, 0.0), goal)

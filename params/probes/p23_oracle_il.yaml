@@ -4,7 +4,8 @@
 # 0.15 m clearance from every human), so the value targets are the returns of near-shortest
 # collision-free crossings instead of ORCA's yielding ones. Run with the shipped lookahead
 # (terminal-aware, goal first, value bound, 1.5 s collision horizon); no RL; 300 validation
-# cases. Compare with ship_cam_rl_horizon (ORCA imitation, same lookahead).
+# cases. Compare with ship_cam_rl_horizon (ORCA imitation, same lookahead). The oracle
+# demonstrates on a 5 cm lattice with 100 000 expansions (train::imitation): ≈ 0.4 s a case.
 name: p23_oracle_il
 model: cam_rl
 scenario: circle

@@ -84,10 +84,12 @@ pub struct LookaheadConfig {
     /// closing at 1–2 m/s under an acceleration limit.
     #[serde(default)]
     pub collision_horizon: f64,
-    /// Clearance the collision horizon keeps from every human's surface, m (default: `0`:
-    /// contact only; range `[0, ∞)`): the humans' velocities change over the horizon, and a
-    /// held action that only grazes a human held at constant velocity often touches the real
-    /// one.
+    /// Clearance the collision horizon prefers to keep from every human's surface, m (default:
+    /// `0`: contact only; range `[0, ∞)`): the humans' velocities change over the horizon, and
+    /// a held action that only grazes a human held at constant velocity often touches the real
+    /// one. The actions clear with the margin are the candidates; when none is, those clear
+    /// without it (in a dense crowd a wide margin would otherwise rule out every action and
+    /// leave the latest contact, whatever its value).
     #[serde(default)]
     pub collision_margin: f64,
 }
@@ -188,8 +190,10 @@ pub struct Lookahead {
     /// [`ValueBound`] of each action's next state (with `value_bound`).
     bounds: Vec<f64>,
     /// First contact within `collision_horizon` of each action held, s (∞: none; empty with
-    /// the horizon off).
+    /// the horizon off), discs inflated by `collision_margin`.
     contacts: Vec<f64>,
+    /// The same without the margin (empty unless a margin is set).
+    plain_contacts: Vec<f64>,
     values: Vec<f32>,
     scores: Vec<f64>,
     /// `[A·N]` attention in sorted-slot order; empty when the network has none.
@@ -224,6 +228,7 @@ impl Lookahead {
             terminal: Vec::new(),
             bounds: Vec::new(),
             contacts: Vec::new(),
+            plain_contacts: Vec::new(),
             values: Vec::new(),
             scores: Vec::new(),
             attention: Vec::new(),
@@ -340,6 +345,7 @@ impl Lookahead {
         self.terminal.clear();
         self.bounds.clear();
         self.contacts.clear();
+        self.plain_contacts.clear();
         self.values.clear();
         self.scores.clear();
         self.attention.clear();
@@ -359,9 +365,10 @@ impl Lookahead {
             let margin = self.config.collision_margin;
             if horizon > 0.0 {
                 // a step that reaches the goal ends the episode: nothing to hold
-                let contact = if reached_goal {
-                    f64::INFINITY
-                } else {
+                let contact = |margin: f64| {
+                    if reached_goal {
+                        return f64::INFINITY;
+                    }
                     obs.humans
                         .iter()
                         .filter_map(|h| {
@@ -374,7 +381,10 @@ impl Lookahead {
                         })
                         .fold(f64::INFINITY, f64::min)
                 };
-                self.contacts.push(contact);
+                self.contacts.push(contact(margin));
+                if margin > 0.0 {
+                    self.plain_contacts.push(contact(0.0));
+                }
             }
             if let Some(b) = &bound {
                 self.bounds.push(b.at(d_g, robot.v_pref, robot.radius));
@@ -433,14 +443,18 @@ impl Lookahead {
                 }),
         );
         let mut best: Option<(usize, f64)> = None;
-        // with a collision horizon: the actions that stay clear, or else the latest contacts
-        let latest = self
-            .contacts
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
+        // With a collision horizon, the candidates are the actions that stay clear with the
+        // margin; if none does, those that stay clear without it; if none does, those whose
+        // contact comes latest.
+        let clear = |c: &[f64]| c.iter().any(|t| t.is_infinite());
+        let contacts = if self.plain_contacts.is_empty() || clear(&self.contacts) {
+            &self.contacts
+        } else {
+            &self.plain_contacts
+        };
+        let latest = contacts.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         for (i, &s) in self.scores.iter().enumerate() {
-            if self.contacts.get(i).is_some_and(|&c| c < latest) {
+            if contacts.get(i).is_some_and(|&c| c < latest) {
                 continue;
             }
             if !s.is_nan() && best.is_none_or(|(_, b)| s > b + TIE_TOLERANCE) {

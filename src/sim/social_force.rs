@@ -258,14 +258,7 @@ mod tests {
     const DT: f64 = 0.25;
 
     fn agent(x: f64, y: f64, gx: f64, gy: f64, v_pref: f64) -> AgentState {
-        AgentState {
-            position: vec2(x, y),
-            velocity: Vec2::zeros(),
-            radius: 0.3,
-            goal: vec2(gx, gy),
-            v_pref,
-            heading: 0.0,
-        }
+        crate::testutil::agent_at_rest(vec2(x, y), vec2(gx, gy), v_pref)
     }
 
     /// Steps a set of SFM agents together (simultaneous update, as the world does);

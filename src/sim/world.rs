@@ -248,16 +248,7 @@ mod tests {
     use crate::geometry::vec2;
     use crate::sim::{Preset, SimConfig};
 
-    fn agent(p: Vec2, goal: Vec2, v_pref: f64) -> AgentState {
-        AgentState {
-            position: p,
-            velocity: Vec2::zeros(),
-            radius: 0.3,
-            goal,
-            v_pref,
-            heading: 0.0,
-        }
-    }
+    use crate::testutil::agent_at_rest as agent;
 
     /// A Social Force human with a far goal straight through the robot moves at up to 1.3·v_pref.
     fn crossing_world(human_start: Vec2, human_goal: Vec2, v_pref: f64) -> World {

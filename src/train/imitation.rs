@@ -10,6 +10,19 @@ use crate::sim::{case_seed, scenario, OrcaParams, OrcaRobot, Outcome, Phase, Rob
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
+/// The oracle as a demonstrator, keeping `clearance` m from every human: a demonstration needs
+/// a good crossing, not the shortest one to the centimetre, so its lattice is coarser and its
+/// budget smaller than the tables' reference (whose ≈ 1.3 s of search per 10-human case made
+/// 3 000 demonstrations take over an hour of CPU).
+fn demonstrating_oracle(clearance: f64) -> OracleConfig {
+    OracleConfig {
+        resolution: 0.05,
+        clearance,
+        max_expansions: 100_000,
+        ..OracleConfig::default()
+    }
+}
+
 /// What the demonstrations produced.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DemoStats {
@@ -50,10 +63,9 @@ pub fn collect_demonstrations(
             s.spawn(|| {
                 let demonstrator: Box<dyn RobotPolicy> = match cfg.imitation.demonstrator {
                     Demonstrator::Orca => Box::new(OrcaRobot::new(params)),
-                    Demonstrator::Oracle => Box::new(Oracle::new(OracleConfig {
-                        clearance: cfg.imitation.safety_space,
-                        ..OracleConfig::default()
-                    })),
+                    Demonstrator::Oracle => Box::new(Oracle::new(demonstrating_oracle(
+                        cfg.imitation.safety_space,
+                    ))),
                 };
                 let mut robot: Box<dyn RobotPolicy> = match limits {
                     None => demonstrator,

@@ -9,16 +9,7 @@ use std::f64::consts::PI;
 const DT: f64 = 0.25;
 const RADIUS: f64 = 0.3;
 
-fn agent(position: Vec2, goal: Vec2, v_pref: f64) -> AgentState {
-    AgentState {
-        position,
-        velocity: Vec2::zeros(),
-        radius: RADIUS,
-        goal,
-        v_pref,
-        heading: 0.0,
-    }
-}
+use crate::testutil::agent_at_rest as agent;
 
 /// Result of running agents together as RVO2's `doStep`: all velocities from the same
 /// snapshot, then all moves.
