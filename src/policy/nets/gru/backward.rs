@@ -105,24 +105,68 @@ fn step_forward<const FMA: bool, const MASK: bool>(
             let [gi_r, gi_z, gi_n] = gates(gi_row, h);
             let [gh_r, gh_z, gh_n] = gates(gh_row, h);
             let [bh_r, bh_z, bh_n] = gates(bh, h);
-            for j in 0..h {
-                let hprev = prev[j];
-                let rr = sigmoid_impl::<FMA>(gi_r[j] + (gh_r[j] + bh_r[j]));
-                let zz = sigmoid_impl::<FMA>(gi_z[j] + (gh_z[j] + bh_z[j]));
-                let hn = gh_n[j] + bh_n[j];
-                let cc = tanh_impl::<FMA>(madd::<FMA>(rr, hn, gi_n[j]));
-                let mut new = madd::<FMA>(zz, hprev - cc, cc);
-                if MASK {
-                    new = madd::<FMA>(m, new - hprev, hprev);
-                }
-                hs[j] = new;
-                r[j] = rr;
-                z[j] = zz;
-                c[j] = cc;
-                ghn[j] = hn;
-                out[j] = new;
-            }
+            forward_lanes::<FMA, MASK>(
+                m, gi_r, gi_z, gi_n, gh_r, gh_z, gh_n, bh_r, bh_z, bh_n, prev, hs, r, z, c, ghn,
+                out,
+            );
         }
+    }
+}
+
+/// [`step_forward`] for one row (one state, one direction, H units): gate inputs gi, gh, b_hh
+/// (r, z, n each), the previous state, and the six outputs (new state, r, z, c, W_hn h + b_hn,
+/// h_o). Every slice is its own argument so that the compiler knows they do not overlap (the
+/// buffers come from raw tensor pointers, which carry no such knowledge) and vectorises the
+/// loop without spilling.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn forward_lanes<const FMA: bool, const MASK: bool>(
+    m: f32,
+    gi_r: &[f32],
+    gi_z: &[f32],
+    gi_n: &[f32],
+    gh_r: &[f32],
+    gh_z: &[f32],
+    gh_n: &[f32],
+    bh_r: &[f32],
+    bh_z: &[f32],
+    bh_n: &[f32],
+    prev: &[f32],
+    hs: &mut [f32],
+    r: &mut [f32],
+    z: &mut [f32],
+    c: &mut [f32],
+    ghn: &mut [f32],
+    out: &mut [f32],
+) {
+    let h = prev.len();
+    let (gi_r, gi_z, gi_n) = (&gi_r[..h], &gi_z[..h], &gi_n[..h]);
+    let (gh_r, gh_z, gh_n) = (&gh_r[..h], &gh_z[..h], &gh_n[..h]);
+    let (bh_r, bh_z, bh_n) = (&bh_r[..h], &bh_z[..h], &bh_n[..h]);
+    let (hs, r, z, c, ghn, out) = (
+        &mut hs[..h],
+        &mut r[..h],
+        &mut z[..h],
+        &mut c[..h],
+        &mut ghn[..h],
+        &mut out[..h],
+    );
+    for j in 0..h {
+        let hprev = prev[j];
+        let rr = sigmoid_impl::<FMA>(gi_r[j] + (gh_r[j] + bh_r[j]));
+        let zz = sigmoid_impl::<FMA>(gi_z[j] + (gh_z[j] + bh_z[j]));
+        let hn = gh_n[j] + bh_n[j];
+        let cc = tanh_impl::<FMA>(madd::<FMA>(rr, hn, gi_n[j]));
+        let mut new = madd::<FMA>(zz, hprev - cc, cc);
+        if MASK {
+            new = madd::<FMA>(m, new - hprev, hprev);
+        }
+        hs[j] = new;
+        r[j] = rr;
+        z[j] = zz;
+        c[j] = cc;
+        ghn[j] = hn;
+        out[j] = new;
     }
 }
 
@@ -172,29 +216,68 @@ fn step_backward<const FMA: bool, const MASK: bool>(
             let [dgi_r, dgi_z, dgi_n] =
                 gates_mut(&mut s.dgi[(bb * n + pos) * 2 * g + d * g..][..g], h);
             let [dgh_r, dgh_z, dgh_n] = gates_mut(&mut s.dgh[((d * n + t) * b + bb) * g..][..g], h);
-            for j in 0..h {
-                let grad = dh[j] + dhw[j] + d_out[j];
-                let (dnew, mut dprev) = if MASK {
-                    (m * grad, (1.0 - m) * grad)
-                } else {
-                    (grad, 0.0)
-                };
-                let (rr, zz, cc) = (r[j], z[j], c[j]);
-                let dc = dnew * (1.0 - zz);
-                let dz = dnew * (prev[j] - cc);
-                dprev = madd::<FMA>(dnew, zz, dprev);
-                let dan = dc * (1.0 - cc * cc);
-                let dar = dan * ghn[j] * (rr * (1.0 - rr));
-                let daz = dz * (zz * (1.0 - zz));
-                dgi_r[j] = dar;
-                dgi_z[j] = daz;
-                dgi_n[j] = dan;
-                dgh_r[j] = dar;
-                dgh_z[j] = daz;
-                dgh_n[j] = dan * rr;
-                dh[j] = dprev;
-            }
+            backward_lanes::<FMA, MASK>(
+                m, prev, r, z, c, ghn, d_out, dhw, dh, dgi_r, dgi_z, dgi_n, dgh_r, dgh_z, dgh_n,
+            );
         }
+    }
+}
+
+/// [`step_backward`] for one row (one state, one direction, H units): every slice is its own
+/// argument so that the compiler knows they do not overlap (the buffers come from raw tensor
+/// pointers, which carry no such knowledge) and vectorises the loop.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn backward_lanes<const FMA: bool, const MASK: bool>(
+    m: f32,
+    prev: &[f32],
+    r: &[f32],
+    z: &[f32],
+    c: &[f32],
+    ghn: &[f32],
+    d_out: &[f32],
+    dhw: &[f32],
+    dh: &mut [f32],
+    dgi_r: &mut [f32],
+    dgi_z: &mut [f32],
+    dgi_n: &mut [f32],
+    dgh_r: &mut [f32],
+    dgh_z: &mut [f32],
+    dgh_n: &mut [f32],
+) {
+    let h = dh.len();
+    let (prev, r, z, c, ghn, d_out, dhw) = (
+        &prev[..h],
+        &r[..h],
+        &z[..h],
+        &c[..h],
+        &ghn[..h],
+        &d_out[..h],
+        &dhw[..h],
+    );
+    let (dgi_r, dgi_z, dgi_n) = (&mut dgi_r[..h], &mut dgi_z[..h], &mut dgi_n[..h]);
+    let (dgh_r, dgh_z, dgh_n) = (&mut dgh_r[..h], &mut dgh_z[..h], &mut dgh_n[..h]);
+    for j in 0..h {
+        let grad = dh[j] + dhw[j] + d_out[j];
+        let (dnew, mut dprev) = if MASK {
+            (m * grad, (1.0 - m) * grad)
+        } else {
+            (grad, 0.0)
+        };
+        let (rr, zz, cc) = (r[j], z[j], c[j]);
+        let dc = dnew * (1.0 - zz);
+        let dz = dnew * (prev[j] - cc);
+        dprev = madd::<FMA>(dnew, zz, dprev);
+        let dan = dc * (1.0 - cc * cc);
+        let dar = dan * ghn[j] * (rr * (1.0 - rr));
+        let daz = dz * (zz * (1.0 - zz));
+        dgi_r[j] = dar;
+        dgi_z[j] = daz;
+        dgi_n[j] = dan;
+        dgh_r[j] = dar;
+        dgh_z[j] = daz;
+        dgh_n[j] = dan * rr;
+        dh[j] = dprev;
     }
 }
 
@@ -339,10 +422,14 @@ impl BiGru {
                 let _ = dgh_t.f_select(1, t as i64)?.f_bmm_out(dhw_t, &w_hh)?;
             }
         }
+        // ∂W_ih of both directions as one product xᵀ ∂gi `[input, 6H]`, transposed into the
+        // gradients: MKL runs [6H, B·N] × [B·N, input] (a 7-column output) ≈ 5× slower.
+        let dw_ih = x.f_tr()?.f_mm(dgi_t)?;
+        let db_ih = dgi_t.f_sum_dim_intlist(0, false, tch::Kind::Float)?;
         for d in 0..2 {
-            let dgi = dgi_t.f_narrow(1, d as i64 * g, g)?;
-            let _ = grad_of(&self.w_ih[d])?.f_addmm_(&dgi.f_tr()?, x)?;
-            add_grad_rows(&self.b_ih[d], &dgi)?;
+            let cols = |t: &Tensor| t.f_narrow(-1, d as i64 * g, g);
+            add_grad(&self.w_ih[d], &cols(&dw_ih)?.f_tr()?)?;
+            add_grad(&self.b_ih[d], &cols(&db_ih)?)?;
             let dgh = dgh_t.f_select(0, d as i64)?;
             add_grad_rows(&self.b_hh[d], &dgh.f_view([(n * b) as i64, g])?)?;
             if n > 1 {
