@@ -4,7 +4,7 @@
 
 use super::config::OptimizerKind;
 use std::collections::BTreeMap;
-use tch::{nn::VarStore, Tensor};
+use tch::{nn::VarStore, Device, Kind, Tensor};
 
 /// An optimiser over the trainable variables of one VarStore.
 #[derive(Debug)]
@@ -18,10 +18,51 @@ pub struct Optimizer {
     /// Adam: second moment (empty for SGD).
     v: Vec<Tensor>,
     step: i64,
+    /// Whether SGD and `zero_grad` may run as host loops over contiguous f32 CPU tensors
+    /// (always, but for the test that compares them with the tensor ops).
+    host: bool,
 }
 
 const ADAM_BETAS: (f64, f64) = (0.9, 0.999);
 const ADAM_EPS: f64 = 1e-8;
+
+/// The elements of a defined, contiguous f32 CPU tensor; `None` for any other tensor.
+fn f32_data(t: &Tensor) -> Option<&[f32]> {
+    let plain = t.defined()
+        && t.kind() == Kind::Float
+        && t.device() == Device::Cpu
+        && t.is_contiguous()
+        && t.numel() > 0;
+    // SAFETY: a contiguous f32 CPU tensor of `numel` initialised elements; the slice borrows
+    // `t`, which keeps the storage alive.
+    plain.then(|| unsafe { std::slice::from_raw_parts(t.data_ptr() as *const f32, t.numel()) })
+}
+
+/// [`f32_data`], mutably.
+///
+/// # Safety
+/// No other handle to the tensor's storage may be used while the slice lives.
+#[allow(clippy::mut_from_ref)]
+unsafe fn f32_data_mut(t: &Tensor) -> Option<&mut [f32]> {
+    let n = f32_data(t)?.len();
+    // SAFETY: as in `f32_data`; exclusivity is the caller's contract.
+    Some(unsafe { std::slice::from_raw_parts_mut(t.data_ptr() as *mut f32, n) })
+}
+
+/// PyTorch's SGD update `buf = μ·buf + g` (`buf = g` at the first step), `p −= lr·buf`, in one
+/// pass. Bit for bit what the tensor ops compute: each of them rounds once in f32 with the
+/// scalar rounded to f32 (`mul`, then `add`; `lr·buf`, then the subtraction), and Rust never
+/// fuses a multiply and an add.
+fn sgd_host(p: &mut [f32], g: &[f32], buf: &mut [f32], first: bool, momentum: f64, lr: f64) {
+    let (mu, lr) = (momentum as f32, lr as f32);
+    let n = p.len();
+    let (g, buf) = (&g[..n], &mut buf[..n]);
+    for i in 0..n {
+        let b = if first { g[i] } else { buf[i] * mu + g[i] };
+        buf[i] = b;
+        p[i] -= b * lr;
+    }
+}
 
 impl Optimizer {
     /// An optimiser over `vs`'s trainable variables (sorted by name, so state order is stable).
@@ -49,6 +90,7 @@ impl Optimizer {
             m,
             v,
             step: 0,
+            host: true,
         }
     }
 
@@ -82,10 +124,17 @@ impl Optimizer {
         total
     }
 
-    /// Clears every gradient.
+    /// Clears every gradient (one host `fill` per contiguous f32 CPU gradient: tch's
+    /// `zero_grad` is two dispatched ops per parameter).
     pub fn zero_grad(&mut self) {
         for (_, p) in &mut self.params {
-            p.zero_grad();
+            let g = p.grad();
+            // SAFETY: the gradient's storage is only touched by this thread's training step,
+            // and no op runs on it while the slice lives.
+            match unsafe { f32_data_mut(&g) } {
+                Some(data) if self.host => data.fill(0.0),
+                _ => p.zero_grad(),
+            }
         }
     }
 
@@ -102,12 +151,25 @@ impl Optimizer {
                 match self.kind {
                     OptimizerKind::Sgd => {
                         let buf = &mut self.m[i];
-                        if self.step == 1 {
-                            buf.copy_(&g);
-                        } else {
-                            let _ = buf.g_mul_scalar_(self.momentum).g_add_(&g);
+                        // SAFETY: three distinct storages (parameter, its gradient, the
+                        // optimiser's own buffer) that only this thread's training step
+                        // touches; no op runs on them while the slices live.
+                        let host = unsafe { (f32_data_mut(p), f32_data(&g), f32_data_mut(buf)) };
+                        match host {
+                            (Some(p), Some(g), Some(buf))
+                                if self.host && p.len() == g.len() && g.len() == buf.len() =>
+                            {
+                                sgd_host(p, g, buf, self.step == 1, self.momentum, self.lr)
+                            }
+                            _ => {
+                                if self.step == 1 {
+                                    buf.copy_(&g);
+                                } else {
+                                    let _ = buf.g_mul_scalar_(self.momentum).g_add_(&g);
+                                }
+                                let _ = p.g_sub_(&(&*buf * self.lr));
+                            }
                         }
-                        let _ = p.g_sub_(&(&*buf * self.lr));
                     }
                     OptimizerKind::Adam => {
                         let (b1, b2) = ADAM_BETAS;
@@ -195,6 +257,47 @@ mod tests {
         for (kind, lr) in [(OptimizerKind::Sgd, 0.05), (OptimizerKind::Adam, 0.05)] {
             let (before, after) = fit(kind, lr);
             assert!(after < before * 0.01, "{kind:?}: {before} -> {after}");
+        }
+    }
+
+    /// The host loops of SGD and `zero_grad` leave the parameters, the momentum and the
+    /// gradients bit for bit where the tensor ops do, over several steps.
+    #[test]
+    fn host_sgd_equals_the_tensor_ops_bit_for_bit() {
+        let make = || {
+            tch::manual_seed(3);
+            let vs = VarStore::new(Device::Cpu);
+            let lin = nn::linear(vs.root() / "l", 7, 5, Default::default());
+            (vs, lin)
+        };
+        let (vs_h, lin_h) = make();
+        let (vs_t, lin_t) = make();
+        let mut host = Optimizer::new(&vs_h, OptimizerKind::Sgd, 0.013, 0.9);
+        let mut tensor = Optimizer::new(&vs_t, OptimizerKind::Sgd, 0.013, 0.9);
+        tensor.host = false;
+        let x = Tensor::randn([16, 7], (Kind::Float, Device::Cpu));
+        for _ in 0..4 {
+            for (opt, lin) in [(&mut host, &lin_h), (&mut tensor, &lin_t)] {
+                opt.zero_grad();
+                lin.forward(&x).square().mean(Kind::Float).backward();
+                opt.step();
+            }
+        }
+        let (a, b) = (vs_h.variables(), vs_t.variables());
+        for (name, t) in &a {
+            assert!(t.equal(&b[name]), "{name}");
+            assert!(t.grad().equal(&b[name].grad()), "grad of {name}");
+        }
+        for (m, n) in host.m.iter().zip(&tensor.m) {
+            assert!(m.equal(n));
+        }
+        host.zero_grad();
+        for (name, t) in &a {
+            assert_eq!(
+                t.grad().abs().sum(Kind::Float).double_value(&[]),
+                0.0,
+                "{name}"
+            );
         }
     }
 
