@@ -13,7 +13,7 @@
 //!
 //! Row layout throughout: a layer maps `[M, in]` to `[M, out]`.
 
-use super::gru::{buffer, host, host_mut};
+use super::gru::{buffer, host, host_mut, with_best_simd};
 use tch::{Kind, TchError, Tensor};
 
 /// The gradient tensor of a parameter, which must already exist (see [`ensure_grads`]);
@@ -54,9 +54,48 @@ pub(crate) fn add_grad(p: &Tensor, x: &Tensor) -> Result<(), TchError> {
     Ok(())
 }
 
-/// `grad(p) += Σ_rows x` (a bias gradient from the `[M, out]` gradient of a layer's output).
+/// `grad(p) += Σ_rows x` (a bias gradient from the `[M, out]` gradient of a layer's output):
+/// one host pass of column sums, straight into the gradient (no temporary tensor, two
+/// dispatched ops fewer); the tensor ops where the gradient is not a plain f32 buffer.
 pub(crate) fn add_grad_rows(p: &Tensor, x: &Tensor) -> Result<(), TchError> {
-    add_grad(p, &x.f_sum_dim_intlist(0, false, Kind::Float)?)
+    let g = grad_of(p)?;
+    let width = g.numel();
+    let rows_fit = width > 0 && x.size().last() == Some(&(width as i64));
+    // SAFETY: the gradient's storage is only touched by this thread's training step, and no op
+    // runs on it while the slice lives (`x` is another tensor, read through its own slice).
+    match unsafe { host_mut(&g) } {
+        Ok(dst) if rows_fit => {
+            let mut copy = Vec::new();
+            let rows = host(x, &mut copy)?;
+            with_best_simd!(F => add_column_sums::<F>(dst, rows));
+            Ok(())
+        }
+        _ => add_grad(p, &x.f_sum_dim_intlist(0, false, Kind::Float)?),
+    }
+}
+
+/// `dst[j] += Σ_r rows[r·W + j]` (W = `dst.len()`): f32 sums over blocks of 32 rows (full
+/// SIMD width), added up across blocks in f64.
+#[inline(always)]
+fn add_column_sums<const FMA: bool>(dst: &mut [f32], rows: &[f32]) {
+    const BLOCK: usize = 32;
+    let width = dst.len();
+    let mut total = vec![0.0f64; width];
+    let mut part = vec![0.0f32; width];
+    for block in rows.chunks(BLOCK * width) {
+        part.fill(0.0);
+        for row in block.chunks_exact(width) {
+            for (a, &x) in part.iter_mut().zip(row) {
+                *a += x;
+            }
+        }
+        for (t, &p) in total.iter_mut().zip(&part) {
+            *t += f64::from(p);
+        }
+    }
+    for (d, t) in dst.iter_mut().zip(&total) {
+        *d += *t as f32;
+    }
 }
 
 /// A `Vec` resized (not shrunk) to `len` elements, contents unspecified.

@@ -519,21 +519,45 @@ fn cell_backward<const FMA: bool>(
         .zip(n.chunks_exact(g));
     for ((dy, dgi), ((r, z), n)) in rows.zip(tapes) {
         let [dgi_r, dgi_z, dgi_n] = gates_mut(dgi, g);
-        let (dy, r, z, n) = (&dy[..g], &r[..g], &z[..g], &n[..g]);
-        for j in 0..g {
-            // h = n − z·n: ∂n = (1 − z)∂h, ∂z = −n·∂h.
-            let dn = dy[j] * (1.0 - z[j]);
-            let dz = -dy[j] * n[j];
-            let dan = dn * (1.0 - n[j] * n[j]);
-            let dar = dan * b_n[j] * (r[j] * (1.0 - r[j]));
-            let daz = dz * (z[j] * (1.0 - z[j]));
-            dgi_r[j] = dar;
-            dgi_z[j] = daz;
-            dgi_n[j] = dan;
-            db_r[j] += dar;
-            db_z[j] += daz;
-            db_n[j] = madd::<FMA>(dan, r[j], db_n[j]);
-        }
+        cell_lanes::<FMA>(dy, r, z, n, b_n, dgi_r, dgi_z, dgi_n, db_r, db_z, db_n);
+    }
+}
+
+/// [`cell_backward`] for one row: ∂h, r, z, n, b_hn in, ∂gi out, ∂b_hh accumulated. Every
+/// slice is its own argument so that the compiler sees them as non-overlapping (∂gi is a raw
+/// tensor buffer) and vectorises the loop.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn cell_lanes<const FMA: bool>(
+    dy: &[f32],
+    r: &[f32],
+    z: &[f32],
+    n: &[f32],
+    b_n: &[f32],
+    dgi_r: &mut [f32],
+    dgi_z: &mut [f32],
+    dgi_n: &mut [f32],
+    db_r: &mut [f32],
+    db_z: &mut [f32],
+    db_n: &mut [f32],
+) {
+    let g = dy.len();
+    let (r, z, n, b_n) = (&r[..g], &z[..g], &n[..g], &b_n[..g]);
+    let (dgi_r, dgi_z, dgi_n) = (&mut dgi_r[..g], &mut dgi_z[..g], &mut dgi_n[..g]);
+    let (db_r, db_z, db_n) = (&mut db_r[..g], &mut db_z[..g], &mut db_n[..g]);
+    for j in 0..g {
+        // h = n − z·n: ∂n = (1 − z)∂h, ∂z = −n·∂h.
+        let dn = dy[j] * (1.0 - z[j]);
+        let dz = -dy[j] * n[j];
+        let dan = dn * (1.0 - n[j] * n[j]);
+        let dar = dan * b_n[j] * (r[j] * (1.0 - r[j]));
+        let daz = dz * (z[j] * (1.0 - z[j]));
+        dgi_r[j] = dar;
+        dgi_z[j] = daz;
+        dgi_n[j] = dan;
+        db_r[j] += dar;
+        db_z[j] += daz;
+        db_n[j] = madd::<FMA>(dan, r[j], db_n[j]);
     }
 }
 
