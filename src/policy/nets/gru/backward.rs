@@ -50,6 +50,9 @@ pub struct BiGruTape {
     dhw: Option<Tensor>,
 }
 
+/// f32 lanes of one AVX2 vector: the gate loops run in chunks of this many units.
+const LANES: usize = 8;
+
 /// Step sizes.
 #[derive(Clone, Copy)]
 struct Dims {
@@ -105,22 +108,79 @@ fn step_forward<const FMA: bool, const MASK: bool>(
             let [gi_r, gi_z, gi_n] = gates(gi_row, h);
             let [gh_r, gh_z, gh_n] = gates(gh_row, h);
             let [bh_r, bh_z, bh_n] = gates(bh, h);
-            forward_lanes::<FMA, MASK>(
-                m, gi_r, gi_z, gi_n, gh_r, gh_z, gh_n, bh_r, bh_z, bh_n, prev, hs, r, z, c, ghn,
-                out,
-            );
+            // Chunks of `LANES` units, the last one overlapping the one before where H is not
+            // a multiple (H = 50: 7 full vectors instead of 6 and 2 scalar units). The loop
+            // only reads the inputs and the previous state, so recomputing a unit writes the
+            // same values again.
+            macro_rules! units {
+                ($span:expr) => {{
+                    let span = $span;
+                    forward_lanes::<FMA, MASK>(
+                        m,
+                        [
+                            &gi_r[span.clone()],
+                            &gi_z[span.clone()],
+                            &gi_n[span.clone()],
+                        ],
+                        [
+                            &gh_r[span.clone()],
+                            &gh_z[span.clone()],
+                            &gh_n[span.clone()],
+                        ],
+                        [
+                            &bh_r[span.clone()],
+                            &bh_z[span.clone()],
+                            &bh_n[span.clone()],
+                        ],
+                        &prev[span.clone()],
+                        [
+                            &mut hs[span.clone()],
+                            &mut r[span.clone()],
+                            &mut z[span.clone()],
+                            &mut c[span.clone()],
+                            &mut ghn[span.clone()],
+                            &mut out[span],
+                        ],
+                    )
+                }};
+            }
+            if h >= LANES {
+                let mut start = 0;
+                while start < h {
+                    let at = start.min(h - LANES);
+                    units!(at..at + LANES);
+                    start = at + LANES;
+                }
+            } else {
+                units!(0..h);
+            }
         }
     }
 }
 
-/// [`step_forward`] for one row (one state, one direction, H units): gate inputs gi, gh, b_hh
-/// (r, z, n each), the previous state, and the six outputs (new state, r, z, c, W_hn h + b_hn,
-/// h_o). Every slice is its own argument so that the compiler knows they do not overlap (the
-/// buffers come from raw tensor pointers, which carry no such knowledge) and vectorises the
-/// loop without spilling.
+/// [`step_forward`] for a span of units of one row (one state, one direction): gate inputs gi,
+/// gh, b_hh (r, z, n each), the previous state, and the six outputs (new state, r, z, c,
+/// W_hn h + b_hn, h_o), all of the span's length.
+#[inline(always)]
+fn forward_lanes<const FMA: bool, const MASK: bool>(
+    m: f32,
+    [gi_r, gi_z, gi_n]: [&[f32]; 3],
+    [gh_r, gh_z, gh_n]: [&[f32]; 3],
+    [bh_r, bh_z, bh_n]: [&[f32]; 3],
+    prev: &[f32],
+    [hs, r, z, c, ghn, out]: [&mut [f32]; 6],
+) {
+    forward_units::<FMA, MASK>(
+        m, gi_r, gi_z, gi_n, gh_r, gh_z, gh_n, bh_r, bh_z, bh_n, prev, hs, r, z, c, ghn, out,
+    );
+}
+
+/// The loop of [`forward_lanes`]. Every slice is its own argument so that the compiler knows
+/// they do not overlap (the buffers come from raw tensor pointers, which carry no such
+/// knowledge) and vectorises the loop without spilling.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn forward_lanes<const FMA: bool, const MASK: bool>(
+fn forward_units<const FMA: bool, const MASK: bool>(
     m: f32,
     gi_r: &[f32],
     gi_z: &[f32],
