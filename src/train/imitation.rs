@@ -137,13 +137,19 @@ pub fn collect_demonstrations(
 mod tests {
     use super::*;
     use crate::policy::VelocityLimits;
+    use crate::train::ImitationConfig;
 
     #[test]
     fn the_oracle_demonstrates_near_straight_crossings() {
-        let mut cfg = TrainConfig::default();
-        cfg.humans = 5;
-        cfg.imitation.episodes = 12;
-        cfg.imitation.demonstrator = Demonstrator::Oracle;
+        let cfg = TrainConfig {
+            humans: 5,
+            imitation: ImitationConfig {
+                episodes: 12,
+                demonstrator: Demonstrator::Oracle,
+                ..ImitationConfig::default()
+            },
+            ..TrainConfig::default()
+        };
         cfg.validate().unwrap();
         let mut memory = ReplayMemory::new(10_000, cfg.humans);
         let bar = indicatif::ProgressBar::hidden();
@@ -158,8 +164,13 @@ mod tests {
 
     #[test]
     fn the_oracle_refuses_a_visible_robot_or_a_limited_demonstrator() {
-        let mut cfg = TrainConfig::default();
-        cfg.imitation.demonstrator = Demonstrator::Oracle;
+        let cfg = TrainConfig {
+            imitation: ImitationConfig {
+                demonstrator: Demonstrator::Oracle,
+                ..ImitationConfig::default()
+            },
+            ..TrainConfig::default()
+        };
         cfg.validate().unwrap();
         let mut visible = cfg.clone();
         visible.train_sim.robot_visible = Some(true);
