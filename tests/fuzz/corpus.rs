@@ -14,7 +14,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use camrl::bag::{BagWriter, ChunkCompression, WriterOptions};
+use camrl::bag::{BagWriter, ChunkCompression, TopicHandle, WriterOptions};
 use camrl::policy::nets::{CadrlConfig, CamRlConfig, LstmRlConfig, NetConfig, SarlConfig};
 use camrl::policy::{ModelMetadata, ValueModel};
 use camrl::ros::msgs::builtin_interfaces::Time;
@@ -436,6 +436,28 @@ fn text_seeds() -> Vec<TargetSeeds> {
 }
 
 /// A bag of 8 control periods with every input topic, written by camrl's own writer.
+/// The camrl_nav topics of a seed bag, in the order every seed bag declares them: humans,
+/// odometry, goal, cmd_vel.
+fn nav_topics(bag: &mut BagWriter) -> [TopicHandle; 4] {
+    let fail = |e: camrl::bag::BagError| -> ! { panic!("cannot write the seed bag: {e}") };
+    [
+        bag.add_topic::<TrackedHumanArray>("/humans", &qos::SENSOR_DATA),
+        bag.add_topic::<Odometry>("/odom", &qos::SENSOR_DATA),
+        bag.add_topic::<PoseStamped>("/goal_pose", &qos::RELIABLE),
+        bag.add_topic::<Twist>("/cmd_vel", &qos::COMMAND),
+    ]
+    .map(|t| t.unwrap_or_else(|e| fail(e)))
+}
+
+/// The one MCAP file the writer puts in bag folder `dir` (`<folder name>_0.mcap`).
+fn mcap_file(dir: &Path) -> PathBuf {
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    dir.join(format!("{name}_0.mcap"))
+}
+
 fn small_bag(dir: &Path, compression: ChunkCompression, chunk_size: u64) -> (Vec<u8>, Vec<u8>) {
     let _ = std::fs::remove_dir_all(dir);
     let options = WriterOptions {
@@ -445,18 +467,7 @@ fn small_bag(dir: &Path, compression: ChunkCompression, chunk_size: u64) -> (Vec
     };
     let fail = |e: camrl::bag::BagError| -> ! { panic!("cannot write the seed bag: {e}") };
     let mut bag = BagWriter::create(dir, &options).unwrap_or_else(|e| fail(e));
-    let h = bag
-        .add_topic::<TrackedHumanArray>("/humans", &qos::SENSOR_DATA)
-        .unwrap_or_else(|e| fail(e));
-    let o = bag
-        .add_topic::<Odometry>("/odom", &qos::SENSOR_DATA)
-        .unwrap_or_else(|e| fail(e));
-    let g = bag
-        .add_topic::<PoseStamped>("/goal_pose", &qos::RELIABLE)
-        .unwrap_or_else(|e| fail(e));
-    let c = bag
-        .add_topic::<Twist>("/cmd_vel", &qos::COMMAND)
-        .unwrap_or_else(|e| fail(e));
+    let [h, o, g, c] = nav_topics(&mut bag);
     let k = bag
         .add_topic::<Clock>("/clock", &qos::CLOCK)
         .unwrap_or_else(|e| fail(e));
@@ -481,15 +492,8 @@ fn small_bag(dir: &Path, compression: ChunkCompression, chunk_size: u64) -> (Vec
             .unwrap_or_else(|e| fail(e));
     }
     bag.finish().unwrap_or_else(|e| fail(e));
-    let name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
     let read = |p: PathBuf| std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-    (
-        read(dir.join(format!("{name}_0.mcap"))),
-        read(dir.join("metadata.yaml")),
-    )
+    (read(mcap_file(dir)), read(dir.join("metadata.yaml")))
 }
 
 /// A bag of one control period's inputs at `t_ns` and a `cmd_vel` at `cmd_ns`: the log
@@ -498,18 +502,7 @@ fn far_log_time_bag(dir: &Path, t_ns: u64, cmd_ns: u64) -> Vec<u8> {
     let _ = std::fs::remove_dir_all(dir);
     let fail = |e: camrl::bag::BagError| -> ! { panic!("cannot write the seed bag: {e}") };
     let mut bag = BagWriter::create(dir, &WriterOptions::default()).unwrap_or_else(|e| fail(e));
-    let h = bag
-        .add_topic::<TrackedHumanArray>("/humans", &qos::SENSOR_DATA)
-        .unwrap_or_else(|e| fail(e));
-    let o = bag
-        .add_topic::<Odometry>("/odom", &qos::SENSOR_DATA)
-        .unwrap_or_else(|e| fail(e));
-    let g = bag
-        .add_topic::<PoseStamped>("/goal_pose", &qos::RELIABLE)
-        .unwrap_or_else(|e| fail(e));
-    let c = bag
-        .add_topic::<Twist>("/cmd_vel", &qos::COMMAND)
-        .unwrap_or_else(|e| fail(e));
+    let [h, o, g, c] = nav_topics(&mut bag);
     bag.write(g, t_ns, &goal("odom", 4.0))
         .unwrap_or_else(|e| fail(e));
     bag.write(
@@ -526,11 +519,7 @@ fn far_log_time_bag(dir: &Path, t_ns: u64, cmd_ns: u64) -> Vec<u8> {
     bag.write(c, cmd_ns, &twist(0.1))
         .unwrap_or_else(|e| fail(e));
     bag.finish().unwrap_or_else(|e| fail(e));
-    let name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let file = dir.join(format!("{name}_0.mcap"));
+    let file = mcap_file(dir);
     std::fs::read(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()))
 }
 
