@@ -548,19 +548,7 @@ fn zero_and_ten_thousand_humans_with_duplicate_ids_give_limited_commands() {
         for (k, n) in [0usize, 10_000, 10_000, 0, 10_000].into_iter().enumerate() {
             let now = T0 + cfg.control_period * k as f64;
             let rx = now + STEADY_OFFSET;
-            nav.set_odom(
-                OdomInput {
-                    stamp: now,
-                    x: 0.0,
-                    y: 0.0,
-                    yaw: 0.0,
-                    vx: 0.0,
-                    vy: 0.0,
-                    wz: 0.0,
-                },
-                rx,
-            )
-            .unwrap();
+            nav.set_odom(OdomInput::at_rest(now), rx).unwrap();
             nav.set_goal(
                 GoalInput {
                     stamp: now,

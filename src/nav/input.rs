@@ -90,6 +90,19 @@ pub struct GoalInput {
 }
 
 impl OdomInput {
+    /// The robot at rest at the odom origin, heading 0, at `stamp` (s).
+    pub fn at_rest(stamp: f64) -> Self {
+        OdomInput {
+            stamp,
+            x: 0.0,
+            y: 0.0,
+            yaw: 0.0,
+            vx: 0.0,
+            vy: 0.0,
+            wz: 0.0,
+        }
+    }
+
     /// The robot position, odom frame, m.
     pub fn position_odom(&self) -> Vec2 {
         Vec2::new(self.x, self.y)

@@ -533,15 +533,7 @@ mod tests {
 
     fn ready(policy: Fixed) -> Navigator {
         let mut nav = Navigator::new(NavConfig::default(), Box::new(policy)).unwrap();
-        let odom = OdomInput {
-            stamp: 1.0,
-            x: 0.0,
-            y: 0.0,
-            yaw: 0.0,
-            vx: 0.0,
-            vy: 0.0,
-            wz: 0.0,
-        };
+        let odom = OdomInput::at_rest(1.0);
         nav.set_odom(odom, 50.0).unwrap();
         nav.set_humans(
             HumansInput {
@@ -580,15 +572,7 @@ mod tests {
         let mut nav =
             Navigator::new(NavConfig::default(), Box::new(Fixed(Ok(vec2(1.0, 0.0))))).unwrap();
         assert_eq!(nav.plan(T), Err(NavError::MissingInput(InputKind::Odom)));
-        let odom = OdomInput {
-            stamp: 1.0,
-            x: 0.0,
-            y: 0.0,
-            yaw: 0.0,
-            vx: 0.0,
-            vy: 0.0,
-            wz: 0.0,
-        };
+        let odom = OdomInput::at_rest(1.0);
         nav.set_odom(odom, 50.0).unwrap();
         assert_eq!(nav.plan(T), Err(NavError::MissingInput(InputKind::Goal)));
         nav.set_goal(

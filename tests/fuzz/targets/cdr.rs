@@ -124,15 +124,7 @@ fn navigate(inputs: Inputs) -> Verdict {
         0.0
     };
     let received = 100.0;
-    let odom = inputs.odom.unwrap_or(OdomInput {
-        stamp,
-        x: 0.0,
-        y: 0.0,
-        yaw: 0.0,
-        vx: 0.0,
-        vy: 0.0,
-        wz: 0.0,
-    });
+    let odom = inputs.odom.unwrap_or(OdomInput::at_rest(stamp));
     let humans = inputs.humans.unwrap_or(HumansInput {
         stamp,
         humans: vec![],
