@@ -18,7 +18,7 @@ train_sim:
 imitation:
   demonstrator: oracle
   safety_space: 0.15
-  from_model: runs/probes/p23_oracle_il/imitation.safetensors
+  from_model: models/probes/p23_oracle_il/imitation.safetensors
 rl:
   episodes: 500
   validation_interval: 250
