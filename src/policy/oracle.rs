@@ -152,7 +152,8 @@ impl Ord for Node {
     }
 }
 
-/// Plans a shortest-time collision-free crossing of `world` (see the module docs).
+/// Plans a shortest-time collision-free crossing of `world` (see the module docs), from its
+/// current time: a world part-way through an episode gets the rest of the time limit.
 pub fn plan(world: &World, cfg: &SimConfig, config: &OracleConfig) -> Result<Plan, PolicyError> {
     if cfg.robot_visible {
         return Err(PolicyError::Backend(
@@ -171,9 +172,11 @@ pub fn plan(world: &World, cfg: &SimConfig, config: &OracleConfig) -> Result<Pla
     let robot = &world.robot;
     let mut velocities = Vec::new();
     space.velocities_into(robot.v_pref, &mut velocities);
-    let horizon = last_step(cfg);
-    let future = Future::simulate(world, cfg, horizon)?;
     let dt = cfg.time_step;
+    // A world part-way through its episode has that many steps fewer left on the clock.
+    let elapsed = (world.time / dt).round().max(0.0) as usize;
+    let horizon = last_step(cfg).saturating_sub(elapsed);
+    let future = Future::simulate(world, cfg, horizon)?;
     let reach = robot.v_pref * dt;
     let heuristic = |p: &Vec2| {
         let d = (robot.goal - p).norm() - robot.radius;

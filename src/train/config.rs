@@ -130,6 +130,9 @@ pub struct RlConfig {
     /// The collision horizon's clearance from every human, m, in training and in the model
     /// file (default: `0`); see [`LookaheadConfig::collision_margin`].
     pub lookahead_collision_margin: f64,
+    /// With `targets: oracle`, relabel and store every this many states of an episode
+    /// (default: `1`, all): the oracle's search costs ≈ 0.1 s a state.
+    pub oracle_stride: usize,
 }
 
 /// The value target of a stored RL state.
@@ -149,6 +152,12 @@ pub enum TargetKind {
     /// once at a stored timeout (`store_timeouts`), so the network's own extrapolation never
     /// becomes its target.
     MonteCarlo,
+    /// The oracle's value of the visited state (`super::relabel`): the return of a
+    /// near-shortest crossing from it that keeps the demonstrator's clearance
+    /// (`imitation.safety_space`), `0` when there is none — DAgger with a privileged expert
+    /// (valid because the robot is invisible in training). Every `rl.oracle_stride`-th state
+    /// of every episode is stored, timeouts included; nothing bootstraps.
+    Oracle,
 }
 
 /// Overrides of the preset's simulation for the training episodes (demonstrations and RL
@@ -201,6 +210,7 @@ impl RlConfig {
         self.store_timeouts
             || self.timeout_penalty.is_some()
             || self.targets == TargetKind::GreedyBackup
+            || self.targets == TargetKind::Oracle
     }
 
     /// How a stored timeout's last target ends.
@@ -234,6 +244,7 @@ impl Default for RlConfig {
             lookahead_value_after_terminal: true,
             lookahead_collision_horizon: 0.0,
             lookahead_collision_margin: 0.0,
+            oracle_stride: 1,
         }
     }
 }
@@ -433,6 +444,29 @@ impl TrainConfig {
                  trajectory: rl.store_timeouts and rl.timeout_penalty do not apply",
             ));
         }
+        if rl.targets == TargetKind::Oracle {
+            if rl.store_timeouts || rl.timeout_penalty.is_some() {
+                return Err(ConfigError::Conflict(
+                    "rl.targets: oracle stores every episode and values each state by the \
+                     oracle's crossing: rl.store_timeouts and rl.timeout_penalty do not apply",
+                ));
+            }
+            if self.train_sim_config().robot_visible {
+                return Err(ConfigError::Conflict(
+                    "rl.targets: oracle needs an invisible robot in training (humans that \
+                     react to it have no fixed future): drop train_sim.robot_visible",
+                ));
+            }
+            if self.imitation.safety_space < self.train_sim_config().reward.discomfort_dist {
+                return Err(ConfigError::Conflict(
+                    "rl.targets: oracle values a state by the return of the oracle's fastest \
+                     crossing, which pays discomfort penalties when it passes closer than the \
+                     discomfort distance: set imitation.safety_space (its clearance) at least \
+                     that large",
+                ));
+            }
+        }
+        at_least_one.check("rl.oracle_stride", count(rl.oracle_stride))?;
         if rl.demonstrations_kept >= self.memory_capacity {
             return Err(ConfigError::Conflict(
                 "rl.demonstrations_kept must leave room in the memory for RL transitions: keep it below memory_capacity",
@@ -560,7 +594,19 @@ mod tests {
             (TargetKind::MonteCarlo, 50_000)
         );
         assert!(!c.rl.stores_timeouts());
+        std::fs::write(
+            &p,
+            "imitation:\n  safety_space: 0.3\nrl:\n  targets: oracle\n  oracle_stride: 3\n",
+        )
+        .unwrap();
+        let c = TrainConfig::from_yaml_file(&p).unwrap();
+        assert_eq!((c.rl.targets, c.rl.oracle_stride), (TargetKind::Oracle, 3));
+        assert!(c.rl.stores_timeouts());
         for bad in [
+            "rl:\n  targets: oracle\n",
+            "imitation:\n  safety_space: 0.3\nrl:\n  targets: oracle\n  oracle_stride: 0\n",
+            "imitation:\n  safety_space: 0.3\nrl:\n  targets: oracle\n  store_timeouts: true\n",
+            "imitation:\n  safety_space: 0.3\ntrain_sim:\n  robot_visible: true\nrl:\n  targets: oracle\n",
             "train_sim:\n  time_limit: -1\n",
             "train_sim:\n  social_force_max_speed_factor: 0.5\n",
             "train_sim:\n  time_limitt: 5\n",

@@ -63,6 +63,9 @@ pub struct SampledEpisode {
     pub discounted_return: f64,
     /// The greedy backup of each state (`rl.targets: greedy_backup`; empty without one).
     pub backups: Vec<f32>,
+    /// Oracle values of some states, as (index into `states`, value) (`rl.targets: oracle`;
+    /// empty otherwise).
+    pub relabelled: Vec<(usize, f32)>,
 }
 
 /// The greedy one-step backup `max_a [r(s, a) + γ̄·V_target(s'_a)]` of a sampled state, with
@@ -122,13 +125,15 @@ impl GreedyBackup {
 /// Runs `policy` in `world` to the end, keeping states and rewards. When the policy
 /// [wants a forecast](RobotPolicy::wants_forecast), every observation carries the humans'
 /// exact next states ([`Simulator::forecast_humans`]). With a `backup`, every state's greedy
-/// backup is computed too ([`SampledEpisode::backups`]).
+/// backup is computed too ([`SampledEpisode::backups`]). With `snapshots`, the world as it
+/// was at each decision is appended there (for oracle relabelling, `train::relabel`).
 pub fn sample_episode(
     world: &mut World,
     cfg: &SimConfig,
     policy: &mut dyn RobotPolicy,
     gamma: f64,
     mut backup: Option<&mut GreedyBackup>,
+    mut snapshots: Option<&mut Vec<World>>,
 ) -> Result<SampledEpisode, EpisodeError> {
     let wants = policy.wants_forecast();
     let forecast = wants || backup.is_some();
@@ -147,6 +152,9 @@ pub fn sample_episode(
         humans.clear();
         humans.extend(world.humans.iter().map(|h| h.state.observable()));
         states.push(JointState::new(&world.robot, &humans)?);
+        if let Some(s) = snapshots.as_deref_mut() {
+            s.push(world.clone());
+        }
         if forecast {
             sim.forecast_humans(world, cfg, &mut next_humans);
         }
@@ -182,6 +190,7 @@ pub fn sample_episode(
                 time: world.time,
                 discounted_return: ret,
                 backups,
+                relabelled: Vec::new(),
             });
         }
     }
@@ -328,6 +337,7 @@ mod tests {
             time: 0.75,
             discounted_return: 0.0,
             backups: Vec::new(),
+            relabelled: Vec::new(),
         }
     }
 
@@ -403,7 +413,8 @@ mod tests {
         let mut checked = 0;
         for seed in 0..3 {
             let mut world = scenario::generate(ScenarioKind::Circle, &sim, 5, seed);
-            let ep = sample_episode(&mut world, &sim, &mut policy, 0.9, Some(&mut backup)).unwrap();
+            let ep = sample_episode(&mut world, &sim, &mut policy, 0.9, Some(&mut backup), None)
+                .unwrap();
             assert_eq!(ep.backups.len(), ep.states.len());
             let td = td_targets(&ep, &GoalDistance, discount, TimeoutTarget::Bootstrap, None);
             for (i, (b, t)) in ep.backups.iter().zip(&td).enumerate() {

@@ -14,7 +14,7 @@ use std::sync::Mutex;
 /// a good crossing, not the shortest one to the centimetre, so its lattice is coarser and its
 /// budget smaller than the tables' reference (whose ≈ 1.3 s of search per 10-human case made
 /// 3 000 demonstrations take over an hour of CPU).
-fn demonstrating_oracle(clearance: f64) -> OracleConfig {
+pub(super) fn demonstrating_oracle(clearance: f64) -> OracleConfig {
     OracleConfig {
         resolution: 0.05,
         clearance,
@@ -86,7 +86,7 @@ pub fn collect_demonstrations(
                     }
                     let seed = case_seed(Phase::Train, i);
                     let mut world = scenario::generate(cfg.scenario, &sim, cfg.humans, seed);
-                    match sample_episode(&mut world, &sim, robot.as_mut(), cfg.gamma, None) {
+                    match sample_episode(&mut world, &sim, robot.as_mut(), cfg.gamma, None, None) {
                         Ok(ep) => {
                             if let Ok(mut g) = results.lock() {
                                 g.push((i, ep));

@@ -9,6 +9,7 @@ mod explorer;
 mod imitation;
 mod log;
 mod optimizer;
+mod relabel;
 mod replay;
 mod schedule;
 mod trainer;

@@ -25,14 +25,15 @@ use super::config::{TargetKind, TrainConfig};
 use super::explorer::{
     mc_targets, sample_episode, td_targets, EpisodeError, GreedyBackup, SampledEpisode,
 };
-use super::imitation::{collect_demonstrations, DemoStats};
+use super::imitation::{collect_demonstrations, demonstrating_oracle, DemoStats};
 use super::log::{CsvLog, LogRow};
 use super::optimizer::Optimizer;
+use super::relabel::relabel;
 use super::replay::ReplayMemory;
 use super::schedule::{derive_seed, epsilon};
 use super::TrainError;
 use crate::policy::lookahead::{HumanPrediction, LookaheadConfig, LookaheadPolicy};
-use crate::policy::{ModelMetadata, ValueBound, ValueModel};
+use crate::policy::{ModelMetadata, OracleConfig, ValueBound, ValueModel};
 use crate::sim::{case_seed, run_episode, scenario, Metrics, Outcome, Phase, SimConfig, World};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::rngs::StdRng;
@@ -387,7 +388,7 @@ impl<'a> Run<'a> {
             std::thread::scope(|s| {
                 let handle = s.spawn(|| {
                     tch::set_num_threads(1);
-                    sampler.sample(&mut world, sim, cfg.gamma)
+                    sampler.sample(&mut world, sim, cfg.gamma, k)
                 });
                 let loss = update(cfg, model, optimizer, memory, &mut batch_rng);
                 let episode = handle
@@ -396,11 +397,11 @@ impl<'a> Run<'a> {
                 (episode, loss)
             })
         } else {
-            (sampler.sample(&mut world, sim, cfg.gamma), f64::NAN)
+            (sampler.sample(&mut world, sim, cfg.gamma, k), f64::NAN)
         };
         let mut episode = episode?;
-        // store (timeouts only with `store_timeouts` (bootstrapped), `timeout_penalty` or
-        // greedy backups)
+        // store (timeouts only with `store_timeouts` (bootstrapped), `timeout_penalty`,
+        // greedy backups or the oracle's values)
         if episode.outcome.is_terminal() || cfg.rl.stores_timeouts() {
             let targets = match cfg.rl.targets {
                 TargetKind::GreedyBackup => std::mem::take(&mut episode.backups),
@@ -418,6 +419,15 @@ impl<'a> Run<'a> {
                     cfg.rl.timeout_target(),
                     self.bound.as_ref(),
                 ),
+                TargetKind::Oracle => {
+                    // Only the relabelled states go in.
+                    let relabelled = std::mem::take(&mut episode.relabelled);
+                    episode.states = relabelled
+                        .iter()
+                        .map(|&(i, _)| episode.states[i].clone())
+                        .collect();
+                    relabelled.into_iter().map(|(_, v)| v).collect()
+                }
             };
             self.memory.push(&episode.states, &targets);
         }
@@ -535,6 +545,8 @@ struct Sampler {
     vs: tch::nn::VarStore,
     policy: LookaheadPolicy,
     backup: Option<GreedyBackup>,
+    /// `rl.targets: oracle`: the relabelling oracle and its stride.
+    oracle: Option<(OracleConfig, usize)>,
 }
 
 impl Sampler {
@@ -547,22 +559,51 @@ impl Sampler {
         let (vs, net) = acting_copy(model)?;
         let policy = LookaheadPolicy::new(net, look)?;
         let backup = match cfg.rl.targets {
-            TargetKind::Td | TargetKind::MonteCarlo => None,
+            TargetKind::Td | TargetKind::MonteCarlo | TargetKind::Oracle => None,
             TargetKind::GreedyBackup => {
                 let (vs, net) = acting_copy(target)?;
                 Some(GreedyBackup::new(vs, net, look)?)
             }
         };
-        Ok(Sampler { vs, policy, backup })
+        let oracle = (cfg.rl.targets == TargetKind::Oracle).then(|| {
+            (
+                demonstrating_oracle(cfg.imitation.safety_space),
+                cfg.rl.oracle_stride,
+            )
+        });
+        Ok(Sampler {
+            vs,
+            policy,
+            backup,
+            oracle,
+        })
     }
 
+    /// Samples episode `k`; with the relabelling oracle, values every stride-th state (from
+    /// an offset that turns with `k`, so every phase of an episode gets its share) on this
+    /// thread too.
     fn sample(
         &mut self,
         world: &mut World,
         sim: &SimConfig,
         gamma: f64,
+        k: usize,
     ) -> Result<SampledEpisode, EpisodeError> {
-        sample_episode(world, sim, &mut self.policy, gamma, self.backup.as_mut())
+        let mut snapshots = Vec::new();
+        let record = self.oracle.is_some().then_some(&mut snapshots);
+        let mut ep = sample_episode(
+            world,
+            sim,
+            &mut self.policy,
+            gamma,
+            self.backup.as_mut(),
+            record,
+        )?;
+        if let Some((oracle, stride)) = &self.oracle {
+            let discount = gamma.powf(sim.time_step * sim.robot_v_pref);
+            ep.relabelled = relabel(&snapshots, sim, oracle, discount, *stride, k % stride)?;
+        }
+        Ok(ep)
     }
 }
 
