@@ -81,6 +81,10 @@ MIRRORED = [
     'diagnostic_msgs/msg/DiagnosticArray',
     'people_msgs/msg/Person',
     'people_msgs/msg/People',
+    'lifecycle_msgs/msg/State',
+    'lifecycle_msgs/msg/Transition',
+    'lifecycle_msgs/msg/TransitionDescription',
+    'lifecycle_msgs/msg/TransitionEvent',
     'camrl_msgs/msg/TrackedHuman',
     'camrl_msgs/msg/TrackedHumanArray',
 ]
@@ -229,6 +233,14 @@ def tracked_human(k):
     }
 
 
+def lifecycle_state(state_id, label):
+    return {'id': state_id, 'label': label}
+
+
+def lifecycle_transition(transition_id, label):
+    return {'id': transition_id, 'label': label}
+
+
 def covariance(scale, offset):
     return [scale * i + offset for i in range(36)]
 
@@ -284,6 +296,19 @@ DISTINCTIVE = {
     'people_msgs/msg/People': {
         'header': header(1700000004, 99, 'map'),
         'people': [person(0), person(1), person(2)],
+    },
+    'lifecycle_msgs/msg/State': lifecycle_state(13, 'activating'),
+    'lifecycle_msgs/msg/Transition': lifecycle_transition(41, 'transition_failure'),
+    'lifecycle_msgs/msg/TransitionDescription': {
+        'transition': lifecycle_transition(6, 'shutdown'),
+        'start_state': lifecycle_state(2, 'inactive'),
+        'goal_state': lifecycle_state(12, 'shuttingdown'),
+    },
+    'lifecycle_msgs/msg/TransitionEvent': {
+        'timestamp': 1700000006123456789,
+        'transition': lifecycle_transition(30, 'transition_success'),
+        'start_state': lifecycle_state(13, 'activating'),
+        'goal_state': lifecycle_state(3, 'active'),
     },
     'camrl_msgs/msg/TrackedHuman': tracked_human(0),
     'camrl_msgs/msg/TrackedHumanArray': {

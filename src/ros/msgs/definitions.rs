@@ -144,6 +144,62 @@ string[] tags
     ("people_msgs/msg/People", r#"std_msgs/Header header
 people_msgs/Person[] people
 "#),
+    ("lifecycle_msgs/msg/State", r#"uint8 PRIMARY_STATE_UNKNOWN=0
+uint8 PRIMARY_STATE_UNCONFIGURED=1
+uint8 PRIMARY_STATE_INACTIVE=2
+uint8 PRIMARY_STATE_ACTIVE=3
+uint8 PRIMARY_STATE_FINALIZED=4
+uint8 TRANSITION_STATE_CONFIGURING=10
+uint8 TRANSITION_STATE_CLEANINGUP=11
+uint8 TRANSITION_STATE_SHUTTINGDOWN=12
+uint8 TRANSITION_STATE_ACTIVATING=13
+uint8 TRANSITION_STATE_DEACTIVATING=14
+uint8 TRANSITION_STATE_ERRORPROCESSING=15
+uint8 id
+string label
+"#),
+    ("lifecycle_msgs/msg/Transition", r#"uint8 TRANSITION_CREATE=0
+uint8 TRANSITION_CONFIGURE=1
+uint8 TRANSITION_CLEANUP=2
+uint8 TRANSITION_ACTIVATE=3
+uint8 TRANSITION_DEACTIVATE=4
+uint8 TRANSITION_UNCONFIGURED_SHUTDOWN=5
+uint8 TRANSITION_INACTIVE_SHUTDOWN=6
+uint8 TRANSITION_ACTIVE_SHUTDOWN=7
+uint8 TRANSITION_DESTROY=8
+uint8 TRANSITION_ON_CONFIGURE_SUCCESS=10
+uint8 TRANSITION_ON_CONFIGURE_FAILURE=11
+uint8 TRANSITION_ON_CONFIGURE_ERROR=12
+uint8 TRANSITION_ON_CLEANUP_SUCCESS=20
+uint8 TRANSITION_ON_CLEANUP_FAILURE=21
+uint8 TRANSITION_ON_CLEANUP_ERROR=22
+uint8 TRANSITION_ON_ACTIVATE_SUCCESS=30
+uint8 TRANSITION_ON_ACTIVATE_FAILURE=31
+uint8 TRANSITION_ON_ACTIVATE_ERROR=32
+uint8 TRANSITION_ON_DEACTIVATE_SUCCESS=40
+uint8 TRANSITION_ON_DEACTIVATE_FAILURE=41
+uint8 TRANSITION_ON_DEACTIVATE_ERROR=42
+uint8 TRANSITION_ON_SHUTDOWN_SUCCESS=50
+uint8 TRANSITION_ON_SHUTDOWN_FAILURE=51
+uint8 TRANSITION_ON_SHUTDOWN_ERROR=52
+uint8 TRANSITION_ON_ERROR_SUCCESS=60
+uint8 TRANSITION_ON_ERROR_FAILURE=61
+uint8 TRANSITION_ON_ERROR_ERROR=62
+uint8 TRANSITION_CALLBACK_SUCCESS=97
+uint8 TRANSITION_CALLBACK_FAILURE=98
+uint8 TRANSITION_CALLBACK_ERROR=99
+uint8 id
+string label
+"#),
+    ("lifecycle_msgs/msg/TransitionDescription", r#"lifecycle_msgs/Transition transition
+lifecycle_msgs/State start_state
+lifecycle_msgs/State goal_state
+"#),
+    ("lifecycle_msgs/msg/TransitionEvent", r#"uint64 timestamp
+lifecycle_msgs/Transition transition
+lifecycle_msgs/State start_state
+lifecycle_msgs/State goal_state
+"#),
 ];
 
 /// `(type name "pkg/msg/Type", RIHS01 type hash)` of every mirrored type, ours included.
@@ -177,6 +233,10 @@ pub(crate) const TYPE_HASHES: &[(&str, &str)] = &[
     ("diagnostic_msgs/msg/DiagnosticArray", "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e"),
     ("people_msgs/msg/Person", "RIHS01_434c04a421c02370b4e2322c2a4201bebb3e32545e0145199743678ab9ce0fa0"),
     ("people_msgs/msg/People", "RIHS01_9ea98a5e58f833a9532957bca23a6b8006a12885d5a16c8ca41dd901d10c33b6"),
+    ("lifecycle_msgs/msg/State", "RIHS01_dd2d02b82f3ebc858e53c431b1e6e91f3ffc71436fc81d0715214ac6ee2107a0"),
+    ("lifecycle_msgs/msg/Transition", "RIHS01_c65d7b31ea134cba4f54fc867b817979be799f7452035cd35fac9b7421fb3424"),
+    ("lifecycle_msgs/msg/TransitionDescription", "RIHS01_c5f1cd4bb1ad2ba0e3329d4ac7015c52a674a72c1faf7974c37a33f4f6048b28"),
+    ("lifecycle_msgs/msg/TransitionEvent", "RIHS01_d5f8873a2f0146498f812d7885c7327ce27e463d36811d8792f35ee38c0d6c38"),
     ("camrl_msgs/msg/TrackedHuman", "RIHS01_9ada226cbb31fe6a668e2aa4a364b3bca9417fe62f3e3666dd0613c46f90e162"),
     ("camrl_msgs/msg/TrackedHumanArray", "RIHS01_de41e606c656174a4f6a8396c4361633f13dcb5bfd0e7194fcec8794ef21fc30"),
 ];

@@ -18,6 +18,10 @@
 //! 3. Tests (`vectors.rs`) check every mirror against rosbags: decode its CDR bytes,
 //!    compare every field, re-encode byte-exactly, and compare definition and hash.
 //!
+//! Service types ([`RosService`]: `lifecycle_msgs/srv/*`) are a request and a response
+//! mirror under one `pkg/srv/Name`; rosbags has no services, so their `.srv` text is kept
+//! beside them and their CDR is checked as that of their (vector-checked) fields.
+//!
 //! The package modules are public so that paths read like ROS:
 //! `msgs::geometry_msgs::Twist`.
 
@@ -26,6 +30,7 @@ pub mod camrl_msgs;
 mod definitions;
 pub mod diagnostic_msgs;
 pub mod geometry_msgs;
+pub mod lifecycle_msgs;
 pub mod nav_msgs;
 pub mod people_msgs;
 pub mod rosgraph_msgs;
@@ -122,6 +127,41 @@ pub trait RosMessage: ros2_client::Message + Send + 'static {
             .iter()
             .find(|(t, _)| *t == name)
             .map(|(_, h)| *h)
+    }
+}
+
+/// A ROS 2 service type (`pkg/srv/Name`): its request and response mirrors, field order as
+/// in the `.srv` file. Used with `ros2_client`'s `create_server` / `create_client`.
+pub trait RosService: 'static {
+    /// ROS package, e.g. `"lifecycle_msgs"`.
+    const PACKAGE: &'static str;
+    /// Service name within the package, e.g. `"ChangeState"`.
+    const NAME: &'static str;
+    /// The `.srv` text (request, `---`, response), without comments.
+    const DEFINITION: &'static str;
+    /// The request mirror.
+    type Request: ros2_client::Message + Clone + Send + 'static;
+    /// The response mirror.
+    type Response: ros2_client::Message + Send + 'static;
+
+    /// Full ROS 2 type name, `pkg/srv/Name`.
+    fn type_name() -> String {
+        format!("{}/srv/{}", Self::PACKAGE, Self::NAME)
+    }
+
+    /// The type name in the form `ros2_client` services want.
+    fn service_type_name() -> ros2_client::ServiceTypeName {
+        ros2_client::ServiceTypeName::new(Self::PACKAGE, Self::NAME)
+    }
+
+    /// The DDS type of the request topic, `pkg::srv::dds_::Name_Request_`.
+    fn request_type_name() -> String {
+        format!("{}::srv::dds_::{}_Request_", Self::PACKAGE, Self::NAME)
+    }
+
+    /// The DDS type of the reply topic, `pkg::srv::dds_::Name_Response_`.
+    fn response_type_name() -> String {
+        format!("{}::srv::dds_::{}_Response_", Self::PACKAGE, Self::NAME)
     }
 }
 

@@ -116,6 +116,10 @@ fn all_checks() -> Vec<(String, Check)> {
         diagnostic_msgs::DiagnosticArray,
         people_msgs::Person,
         people_msgs::People,
+        lifecycle_msgs::State,
+        lifecycle_msgs::Transition,
+        lifecycle_msgs::TransitionDescription,
+        lifecycle_msgs::TransitionEvent,
         camrl_msgs::TrackedHuman,
         camrl_msgs::TrackedHumanArray,
     ]
