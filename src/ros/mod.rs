@@ -5,7 +5,8 @@
 //! subset, parameter tables, values and ROS parameter files (`params/`), the DDS participant
 //! (domain id, loopback by default), QoS presets ([`qos`]), ROS time ([`RosClock`],
 //! [`time_from_secs`]), a TF2 buffer ([`tf`]: stamped transforms, interpolated chained
-//! lookups) and the start-up both node binaries share ([`startup`]). Does not own
+//! lookups), the managed-node state machine and its services ([`lifecycle`]) and the
+//! start-up both node binaries share ([`startup`]). Does not own
 //! any application: the `camrl_nav` and `camrl_crowd_sim` nodes, their parameter tables and
 //! their message conversions live in [`crate::nodes`]; navigation logic in `nav`, the
 //! simulator in `sim`.
@@ -37,6 +38,7 @@
 //! ```
 
 mod clock;
+pub mod lifecycle;
 pub mod msgs;
 mod names;
 mod params;
@@ -51,7 +53,7 @@ pub use clock::{
     create_clock_publisher, create_clock_subscription, follow_clock, secs_from_time,
     time_from_secs, ClockUpdate, RosClock, CLOCK_TOPIC,
 };
-pub use msgs::{from_cdr, to_cdr, MsgError, RosMessage};
+pub use msgs::{from_cdr, to_cdr, MsgError, RosMessage, RosService};
 pub use names::{
     expand_topic_name, validate_full_topic_name, validate_namespace, validate_node_name,
     validate_topic_name, NameError, NameKind, NameResolver, NodeIdentity, RemapRule, TopicName,
@@ -61,8 +63,8 @@ pub use params::{
     ParamKind, ParamSet, ParamSource, ParamSpec, ParamValidator, ParamValue, USE_SIM_TIME,
 };
 pub use participant::{
-    create_publisher, create_subscription, new_node, DdsConfig, DiscoveryRange, ParticipantError,
-    MAX_DOMAIN_ID,
+    create_client, create_publisher, create_server, create_subscription, new_node, DdsConfig,
+    DiscoveryRange, ParticipantError, MAX_DOMAIN_ID,
 };
 pub use ros_args::{NameOverride, NamePart, RosArgs, RosArgsError};
 pub use tf::{Isometry, TfBuffer, TfError};

@@ -9,9 +9,9 @@
 //! 2. [`DdsConfig::context`] builds the participant — bound to 127.0.0.1 only
 //!    (`with_only_networks`) unless the range is [`DiscoveryRange::Subnet`] — and the
 //!    `ros2_client::Context` on it.
-//! 3. [`new_node`], [`create_publisher`] and [`create_subscription`] take validated
-//!    [`NodeIdentity`] and absolute [`TopicName`]s and the type from [`RosMessage`], so
-//!    neither the `rt//` defect nor a mismatched type name can happen.
+//! 3. [`new_node`], [`create_publisher`], [`create_subscription`], [`create_server`] and
+//!    [`create_client`] take validated [`NodeIdentity`] and absolute [`TopicName`]s and the
+//!    type from [`RosMessage`] (or [`RosService`]), so neither the `rt//` defect nor a mismatched type name can happen.
 //!
 //! **Safety default (DESIGN §8):** unlike rmw's `SYSTEM_DEFAULT`, camrl stays on loopback
 //! unless `ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET` is set explicitly; `SYSTEM_DEFAULT`,
@@ -22,10 +22,12 @@
 
 use std::net::Ipv4Addr;
 
-use ros2_client::{Context, Node, NodeOptions, Publisher, QosProfile, Subscription};
+use ros2_client::{
+    Client, Context, Node, NodeOptions, Publisher, QosProfile, Server, ServiceMapping, Subscription,
+};
 use rustdds::{DomainParticipant, DomainParticipantBuilder};
 
-use super::msgs::RosMessage;
+use super::msgs::{RosMessage, RosService};
 use super::names::{NameError, NodeIdentity, TopicName};
 
 /// Largest `ROS_DOMAIN_ID` ROS 2 allows (the RTPS port mapping's limit).
@@ -236,6 +238,40 @@ pub fn create_subscription<T: RosMessage>(
     let topic = topic::<T>(node, name, qos)?;
     node.create_subscription(&topic, Some(qos.clone()))
         .map_err(|e| create_error(format!("subscription {name}"), e))
+}
+
+/// A server of the service `S` on the absolute service name `name` (DDS topics
+/// `rq/<name>Request` and `rr/<name>Reply`) with `qos` both ways, in the "Enhanced" service
+/// mapping: rmw_fastrtps' (Jazzy's default RMW), and `ros2-client`'s own.
+pub fn create_server<S: RosService>(
+    node: &mut Node,
+    name: &TopicName,
+    qos: &QosProfile,
+) -> Result<Server<S::Request, S::Response>, ParticipantError> {
+    node.create_server::<S::Request, S::Response>(
+        ServiceMapping::Enhanced,
+        &name.to_ros2_client()?,
+        &S::service_type_name(),
+        qos.clone(),
+        qos.clone(),
+    )
+    .map_err(|e| create_error(format!("service server {name} ({})", S::type_name()), e))
+}
+
+/// A client of the service `S` at `name`: [`create_server`]'s counterpart.
+pub fn create_client<S: RosService>(
+    node: &mut Node,
+    name: &TopicName,
+    qos: &QosProfile,
+) -> Result<Client<S::Request, S::Response>, ParticipantError> {
+    node.create_client::<S::Request, S::Response>(
+        ServiceMapping::Enhanced,
+        &name.to_ros2_client()?,
+        &S::service_type_name(),
+        qos.clone(),
+        qos.clone(),
+    )
+    .map_err(|e| create_error(format!("service client {name} ({})", S::type_name()), e))
 }
 
 #[cfg(test)]

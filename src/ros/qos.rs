@@ -12,6 +12,7 @@
 //! | [`TF_STATIC`] | reliable, transient local | keep last 100 | `/tf_static` (latched, as tf2's static broadcaster) |
 //! | [`TF_LISTENER`] | best effort | keep last 100 | the `/tf` subscription: matches reliable and best-effort broadcasters |
 //! | [`CLOCK`] | best effort | keep last 1 | `/clock` (rclcpp's clock QoS) |
+//! | [`SERVICES`] | reliable | keep last 10 | service requests and replies (`~/change_state`, …: rmw's services default) |
 //!
 //! All but [`TF_STATIC`] are volatile. Matching rules to keep in mind: a best-effort subscription matches
 //! a reliable publisher, not the other way round, so the sensor inputs are subscribed
@@ -44,6 +45,10 @@ pub const TF_STATIC: QosProfile = TF.durability(ros2_client::qos::Durability::Tr
 pub const TF_LISTENER: QosProfile =
     QosProfile::subscription_default().history(History::KeepLast { depth: 100 });
 
+/// Reliable, keep last 10: both topics of a service (rmw's `services_default`), and
+/// `~/transition_event`.
+pub const SERVICES: QosProfile = RELIABLE;
+
 /// Best effort, keep last 1: `/clock`.
 pub const CLOCK: QosProfile = QosProfile::subscription_default();
 
@@ -65,6 +70,7 @@ mod tests {
         assert!(!reliable(&SENSOR_DATA) && depth(&SENSOR_DATA) == Some(5));
         assert!(reliable(&COMMAND) && depth(&COMMAND) == Some(1));
         assert!(reliable(&RELIABLE) && depth(&RELIABLE) == Some(10));
+        assert!(reliable(&SERVICES) && depth(&SERVICES) == Some(10));
         assert!(reliable(&TF) && depth(&TF) == Some(100));
         assert!(!reliable(&CLOCK) && depth(&CLOCK) == Some(1));
         assert!(!reliable(&TF_LISTENER) && depth(&TF_LISTENER) == Some(100));
