@@ -256,6 +256,15 @@ impl Navigator {
         self.reached = false;
     }
 
+    /// The base was told to stop from outside the navigator (camrl_nav's lifecycle
+    /// deactivation, or commands not sent while inactive): the next command ramps from the
+    /// measured velocity rather than from a command the base never followed, and a failure
+    /// before it is silent (its zero was sent). Inputs and the goal are kept.
+    pub fn mark_stopped(&mut self) {
+        self.last_command_odom = None;
+        self.stopped = true;
+    }
+
     /// Forgets every input, the goal latch and the last command, and resets the policy (e.g.
     /// after the ROS clock jumped back at a simulator reset).
     pub fn reset(&mut self) {
@@ -614,6 +623,27 @@ mod tests {
             .is_err());
         // After the failure the reference is the measured velocity (still 0 in the odometry).
         assert_eq!(nav.plan(T).map(|c| c.vx), Ok(0.5));
+    }
+
+    #[test]
+    fn marked_stopped_the_next_command_ramps_from_measured_and_a_failure_is_silent() {
+        let mut nav = ready(Fixed(Ok(vec2(1.0, 0.0))));
+        let speeds: Vec<f64> = (0..2).map(|_| nav.plan(T).map(|c| c.vx).unwrap()).collect();
+        assert_eq!(speeds, vec![0.5, 1.0]);
+        // Told to stop from outside: the ramp restarts from the measured 0 m/s, not 1.0.
+        nav.mark_stopped();
+        assert!(matches!(nav.tick(T).action, TickAction::Command(c) if c.vx == 0.5));
+        // A failure right after a mark is silent: the base already got its zero.
+        nav.mark_stopped();
+        let stale = NavTime {
+            stamp: 1.0,
+            steady: 50.0 + 10.0,
+        };
+        let out = nav.tick(stale);
+        assert!(out.reason.is_some());
+        assert_eq!(out.action, TickAction::Silent);
+        // Inputs and goal were kept: fresh time, commands again.
+        assert!(matches!(nav.tick(T).action, TickAction::Command(_)));
     }
 
     #[test]
