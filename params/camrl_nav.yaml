@@ -42,4 +42,7 @@
     transform_tolerance: 0.2
     publish_markers: true
     diagnostics_period: 1.0
+    # Managed node: false starts unconfigured (no cmd_vel until configure + activate, as
+    # nav2_lifecycle_manager does it; set its bond_timeout: 0.0).
+    autostart: true
     use_sim_time: false

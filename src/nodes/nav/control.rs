@@ -26,6 +26,10 @@
 //! 5. on [`Event::Shutdown`] (SIGINT, SIGTERM) or when the node is gone, one final zero
 //!    `cmd_vel` is published before the thread ends.
 //!
+//! The lifecycle (`lifecycle.rs`) only gates step 3's publication: while the node is not
+//! `active` the navigator still decides (markers and diagnostics go on, `state: inactive`)
+//! but no `cmd_vel` is sent; deactivation and shutdown send one zero ([`Event::Lifecycle`]).
+//!
 //! Nothing here panics on input: every failure is logged (throttled) and counted.
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -36,12 +40,14 @@ use std::time::{Duration, Instant};
 use ros2_client::{Node, Publisher};
 
 use super::frames::{goal_to_odom, humans_to_odom, FramedGoal};
+use super::lifecycle::Gate;
 use super::outputs::{
     age_value, diagnostic_level, diagnostics_msg, markers_msg, twist_from_command,
     twist_stamped_from_command, DiagnosticsReport, MarkerScene,
 };
 use super::params::NavNodeConfig;
 use super::schedule::{pair_time, Lockstep, PairInput, TimerSchedule};
+use super::throttle::{LogThrottle, LOG_PERIOD};
 use crate::nav::{
     Command, GoalInput, HumanTrack, HumansInput, InputKind, NavTime, Navigator, OdomInput,
     TickAction, TickOutput, TrackDrops,
@@ -89,6 +95,8 @@ pub(super) enum Event {
     },
     /// A validated new configuration (a dynamic parameter changed).
     Config(Box<NavNodeConfig>),
+    /// A lifecycle transition gates the commands (`lifecycle.rs`).
+    Lifecycle(Gate),
     /// Stop the thread.
     Shutdown,
 }
@@ -112,50 +120,9 @@ pub(super) struct Outputs {
     pub diagnostics: Publisher<DiagnosticArray>,
 }
 
-/// Logs at most once per period per key, counting what it suppressed.
-#[derive(Debug)]
-pub(super) struct LogThrottle {
-    period: Duration,
-    last: Vec<(&'static str, Instant, u64)>,
-}
-
-impl LogThrottle {
-    /// A throttle letting one message per key through every `period`.
-    pub fn new(period: Duration) -> Self {
-        Self {
-            period,
-            last: Vec::new(),
-        }
-    }
-
-    /// `Some(suppressed since the last one)` when a message of `key` may be logged now.
-    pub fn allow(&mut self, key: &'static str) -> Option<u64> {
-        let now = Instant::now();
-        match self.last.iter_mut().find(|(k, _, _)| *k == key) {
-            None => {
-                self.last.push((key, now, 0));
-                Some(0)
-            }
-            Some((_, at, suppressed)) if now.duration_since(*at) >= self.period => {
-                let n = *suppressed;
-                *at = now;
-                *suppressed = 0;
-                Some(n)
-            }
-            Some((_, _, suppressed)) => {
-                *suppressed += 1;
-                None
-            }
-        }
-    }
-}
-
 /// How many times the final zero `cmd_vel` is published at shutdown, and how far apart.
 const FINAL_ZERO_REPEATS: usize = 3;
 const FINAL_ZERO_INTERVAL: Duration = Duration::from_millis(50);
-
-/// How often a repeated failure is logged.
-pub(super) const LOG_PERIOD: Duration = Duration::from_secs(5);
 
 /// Counters reported in `/diagnostics`.
 #[derive(Debug, Default)]
@@ -206,6 +173,9 @@ pub(super) struct Control {
     throttle: LogThrottle,
     /// Matched subscriptions of `cmd_vel` at the last command (`None` before the first).
     cmd_vel_matched: Option<usize>,
+    /// Whether commands are published: the lifecycle is `active` (from `autostart`, then
+    /// [`Event::Lifecycle`]). The navigator decides either way.
+    commands_enabled: bool,
 }
 
 fn slot(kind: InputKind) -> usize {
@@ -239,6 +209,7 @@ impl Control {
         identity: Identity,
         dropped: Arc<AtomicU64>,
     ) -> Self {
+        let commands_enabled = config.autostart;
         Control {
             nav,
             config,
@@ -260,6 +231,7 @@ impl Control {
             planning_ms_max: 0.0,
             throttle: LogThrottle::new(LOG_PERIOD),
             cmd_vel_matched: None,
+            commands_enabled,
         }
     }
 
@@ -476,6 +448,7 @@ impl Control {
                 received,
             } => self.reject(input, reason, stamp_ns, received),
             Event::Config(config) => self.reconfigure(*config),
+            Event::Lifecycle(gate) => self.set_gate(gate),
             Event::Shutdown => return false,
         }
         true
@@ -548,6 +521,28 @@ impl Control {
                 InputKind::Goal => {}
             }
         }
+    }
+
+    /// A lifecycle transition: commands on (the navigator's next command ramps from the
+    /// measured velocity: nothing it decided while inactive was sent), or off with one zero.
+    fn set_gate(&mut self, gate: Gate) {
+        if gate.commands && !self.commands_enabled {
+            self.nav.mark_stopped();
+        }
+        self.commands_enabled = gate.commands;
+        if gate.zero {
+            let stamp = self.clock.now().as_secs_f64();
+            self.publish_cmd(&Command::zero(stamp));
+        }
+        log::info!(
+            "camrl_nav: commands {}{}",
+            if gate.commands { "enabled" } else { "disabled" },
+            if gate.zero {
+                " (one zero cmd_vel sent)"
+            } else {
+                ""
+            }
+        );
     }
 
     fn reconfigure(&mut self, config: NavNodeConfig) {
@@ -628,18 +623,22 @@ impl Control {
         let out = self.nav.tick(now);
         self.counters.decisions += 1;
         self.planning_ms_max = self.planning_ms_max.max(out.planning_ms);
+        let enabled = self.commands_enabled;
         let command = match out.action {
-            TickAction::Command(c) => {
+            TickAction::Command(c) if enabled => {
                 self.counters.commands += 1;
                 Some(c)
             }
-            TickAction::Stop(c) => {
+            TickAction::Stop(c) if enabled => {
                 self.counters.stops += 1;
                 Some(c)
             }
             // Lockstep: the simulator waits for one command per step.
-            TickAction::Silent if self.config.tick_on_input => Some(Command::zero(now.stamp)),
-            TickAction::Silent => None,
+            TickAction::Silent if enabled && self.config.tick_on_input => {
+                Some(Command::zero(now.stamp))
+            }
+            // Silent, or not active (lifecycle): the decision is not published.
+            _ => None,
         };
         if let Some(c) = command {
             self.publish_cmd(&c);
@@ -741,7 +740,15 @@ impl Control {
             KeyValue::new(key, value)
         }
         vec![
-            kv("state", if stopped { "stopped" } else { "commanding" }),
+            kv(
+                "state",
+                match (self.commands_enabled, stopped) {
+                    (false, _) => "inactive",
+                    (true, true) => "stopped",
+                    (true, false) => "commanding",
+                },
+            ),
+            kv("commands_enabled", self.commands_enabled.to_string()),
             kv("reason", out.reason.as_ref().map_or("none", |r| r.label())),
             age_value("odom_age_s", ages.odom),
             age_value("humans_age_s", ages.humans),
@@ -788,22 +795,5 @@ impl Control {
             kv("use_sim_time", self.config.use_sim_time.to_string()),
             kv("ros_time", format!("{:.3}", now.stamp)),
         ]
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_throttle_lets_one_message_per_period_through_and_counts_the_rest() {
-        let mut t = LogThrottle::new(Duration::from_secs(3600));
-        assert_eq!(t.allow("a"), Some(0));
-        assert_eq!(t.allow("a"), None);
-        assert_eq!(t.allow("a"), None);
-        assert_eq!(t.allow("b"), Some(0));
-        let mut t = LogThrottle::new(Duration::ZERO);
-        assert_eq!(t.allow("a"), Some(0));
-        assert_eq!(t.allow("a"), Some(0));
     }
 }

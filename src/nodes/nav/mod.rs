@@ -17,22 +17,29 @@
 //!    ([`TimerSchedule`] or [`Lockstep`], `schedule.rs`) and publishes what `outputs.rs`
 //!    builds.
 //!
+//! As a managed node ([`gate_for`], `lifecycle.rs`) the lifecycle gates step 3's
+//! `cmd_vel`: nothing until `activate` unless `autostart`, one zero on `deactivate` and
+//! `shutdown`.
+//!
 //! A replay ([`replay`]) reads a node's parameters the same way ([`ReplayConfig::for_node`])
 //! and ticks the same [`crate::nav::Navigator`] on the same schedule, on the bag's log time.
 
 mod control;
 mod frames;
 mod inputs;
+mod lifecycle;
 mod node;
 mod outputs;
 mod params;
 mod replay;
 mod schedule;
+mod throttle;
 
 pub use frames::{goal_to_odom, humans_to_odom, FramedGoal};
 pub use inputs::{
     check_frame, goal_input, humans_input, odom_input, people_input, person_id, ConvertError,
 };
+pub use lifecycle::{gate_for, Gate};
 pub use node::{build_policy, NavNode, NavNodeError, NavNodeSetup, NavTopics, NODE_NAME};
 pub use outputs::{
     age_value, command_from_twist, diagnostic_level, diagnostics_msg, markers_msg,

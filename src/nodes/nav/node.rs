@@ -15,6 +15,7 @@
 //! | `cmd_vel` | `geometry_msgs/Twist`, or `TwistStamped` (`enable_stamped_cmd_vel`) | reliable, keep last 1 | out |
 //! | `~/markers` (`publish_markers`) | `visualization_msgs/MarkerArray` | reliable, keep last 10 | out |
 //! | `/diagnostics` | `diagnostic_msgs/DiagnosticArray` | reliable, keep last 10 | out |
+//! | `~/transition_event` and the lifecycle services | `lifecycle_msgs/*` | reliable, keep last 10 | out / served |
 //!
 //! How the node runs ([`NavNode::start`]):
 //! 1. [`NavNodeSetup`] resolves the identity and topics and turns the [`ParamSet`] of
@@ -44,13 +45,16 @@ use ros2_client::{Context, Node, NodeOptions, ReadError, Subscription};
 use serde::de::DeserializeOwned;
 use tokio::task::JoinHandle;
 
-use super::control::{CmdVelPublisher, Control, Event, Identity, LogThrottle, Outputs, LOG_PERIOD};
+use super::control::{CmdVelPublisher, Control, Event, Identity, Outputs};
 use super::inputs::{check_frame, goal_input, humans_input, odom_input, people_input};
+use super::lifecycle::transition_callback;
 use super::params::{InputFormat, NavNodeConfig, NavParamsError, NavPolicyChoice, NAV_PARAMS};
+use super::throttle::{LogThrottle, LOG_PERIOD};
 use crate::nav::{ConfigError, InputKind, Navigator};
 use crate::policy::{
     load_policy, LoadPolicyError, LookaheadConfigError, ModelError, VelocityLimits,
 };
+use crate::ros::lifecycle::{LifecycleMachine, LifecycleNames, LifecycleServer};
 use crate::ros::msgs::camrl_msgs::TrackedHumanArray;
 use crate::ros::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::ros::msgs::geometry_msgs::{PoseStamped, Twist, TwistStamped};
@@ -162,6 +166,8 @@ pub struct NavTopics {
     pub tf: TopicName,
     /// `/tf_static`.
     pub tf_static: TopicName,
+    /// The managed-node services and `~/transition_event`.
+    pub lifecycle: LifecycleNames,
 }
 
 impl NavTopics {
@@ -177,6 +183,7 @@ impl NavTopics {
             diagnostics: names.resolve("/diagnostics")?,
             tf: names.resolve("/tf")?,
             tf_static: names.resolve("/tf_static")?,
+            lifecycle: LifecycleNames::resolve(names)?,
         })
     }
 }
@@ -313,6 +320,7 @@ pub struct NavNode {
     tasks: Vec<JoinHandle<()>>,
     spinner: Option<JoinHandle<()>>,
     node: Option<Arc<Node>>,
+    lifecycle: LifecycleServer,
 }
 
 impl std::fmt::Debug for NavNode {
@@ -432,6 +440,19 @@ impl NavNode {
         let sub = create_subscription::<TFMessage>(&mut node, &topics.tf_static, &qos::TF_STATIC)?;
         tasks.push(runtime.spawn(inputs.run(sub, Stream::Tf, tf_static_event)));
 
+        // The managed-node interface (`lifecycle.rs`); `autostart`: active from the start.
+        let machine = if config.autostart {
+            LifecycleMachine::active()
+        } else {
+            LifecycleMachine::new()
+        };
+        let lifecycle = LifecycleServer::start(
+            &mut node,
+            &topics.lifecycle,
+            machine,
+            transition_callback(tx.clone()),
+            &runtime,
+        )?;
         let spinner = node
             .spinner()
             .map_err(|e| NavNodeError::Spinner(e.to_string()))?;
@@ -458,8 +479,13 @@ impl NavNode {
             .name("camrl_nav control".into())
             .spawn(move || control.run(rx))?;
         log::info!(
-            "camrl_nav {} started: {} {} + {} + {} -> {}, markers {}, diagnostics {}{}",
+            "camrl_nav {} started ({}): {} {} + {} + {} -> {}, markers {}, diagnostics {}{}",
             setup.identity.fully_qualified_name(),
+            if setup.config.autostart {
+                "active: autostart"
+            } else {
+                "unconfigured: waiting for configure + activate on ~/change_state"
+            },
             setup.config.input_format.topic(),
             topics.humans,
             topics.odom,
@@ -480,12 +506,18 @@ impl NavNode {
             tasks,
             spinner: Some(spinner),
             node: Some(node),
+            lifecycle,
         })
     }
 
     /// The identity, topics and configuration the node runs with.
     pub fn setup(&self) -> &NavNodeSetup {
         &self.setup
+    }
+
+    /// The lifecycle state (`unconfigured` … `finalized`).
+    pub fn lifecycle_state(&self) -> crate::ros::lifecycle::LifecycleState {
+        self.lifecycle.state()
     }
 
     /// Whether the control thread is still running.
@@ -496,6 +528,7 @@ impl NavNode {
     /// Stops the subscription tasks and the control thread, drops the node and awaits its
     /// spinner (at most 2 s). Drop the context after this.
     pub async fn shutdown(mut self) {
+        self.lifecycle.stop();
         for task in self.tasks.drain(..) {
             task.abort();
             let _ = task.await;

@@ -77,7 +77,7 @@ use ParamSpec as P;
 const D: NavConfig = NavConfig::DEFAULT;
 
 #[rustfmt::skip]
-const ROWS: [NavParam; 25] = [
+const ROWS: [NavParam; 26] = [
     parsed(P::string("policy", "learned",
         "`learned`: the value network of `model_path` in a one-step lookahead; `orca`: RVO2's ORCA (no model; tests, baselines).")),
     parsed(P::string("model_path", "models/cam_rl.safetensors",
@@ -145,6 +145,9 @@ const ROWS: [NavParam; 25] = [
     to(P::double("diagnostics_period", 1.0,
         "Period of `/diagnostics`, s (steady clock), plus one report at every change of state; `0`: every decision.").in_range(Range::closed(0.0, 60.0)),
         Apply::Double(|c, v| c.diagnostics_period = v)),
+    to(P::bool("autostart", true,
+        "Start `active` (commands at once), as before the lifecycle. `false`: a managed node that starts `unconfigured` and publishes no `cmd_vel` until `configure` and `activate` (`~/change_state`, nav2_lifecycle_manager)."),
+        Apply::Bool(|c, v| c.autostart = v)),
     to(USE_SIM_TIME, Apply::Bool(|c, v| c.use_sim_time = v)),
 ];
 
@@ -209,6 +212,8 @@ pub struct NavNodeConfig {
     pub publish_markers: bool,
     /// `diagnostics_period`, s (`0`: every decision).
     pub diagnostics_period: f64,
+    /// `autostart`: start active instead of unconfigured.
+    pub autostart: bool,
     /// `use_sim_time`.
     pub use_sim_time: bool,
 }
@@ -350,6 +355,7 @@ impl TryFrom<&ParamSet> for NavNodeConfig {
             transform_tolerance: 0.0,
             publish_markers: false,
             diagnostics_period: 0.0,
+            autostart: false,
             use_sim_time: false,
         };
         for row in NAV_TABLE {
@@ -415,6 +421,10 @@ mod tests {
         );
         assert_eq!(cfg.input_format, InputFormat::TrackedHumans);
         assert!(!cfg.enable_stamped_cmd_vel && cfg.publish_markers && !cfg.tick_on_input);
+        assert!(
+            cfg.autostart,
+            "the node drives at once by default, as before the lifecycle"
+        );
         assert_eq!(
             (cfg.odom_frame.as_str(), cfg.base_frame.as_str()),
             ("odom", "base_link")
