@@ -1,7 +1,8 @@
 //! The `camrl_nav` node over loopback DDS: in-process nodes fed by a test participant
 //! (watchdog, goal, invalid input, stamped output, a model file, `people` input, names), the
 //! `camrl_nav` binary as a subprocess (`--ros-args`, parameter files, remapping, namespaces,
-//! error exits, SIGTERM), and the parameter docs. Domain ids 100–119, one per test; every
+//! error exits, SIGTERM), the managed-node lifecycle (`lifecycle.rs`, domain 120), and the
+//! parameter docs. Domain ids 100–120, one per test; every
 //! wait is bounded (≤ 10 s). Run inside a loopback-only network namespace (DESIGN §8).
 //!
 //! `policy: orca` keeps these tests independent of a trained model; one test writes a tiny
@@ -10,6 +11,7 @@
 mod binary;
 mod faults;
 mod harness;
+mod lifecycle;
 
 use std::time::{Duration, Instant};
 

@@ -64,8 +64,12 @@ impl Peer {
         }
     }
 
-    fn node(&mut self) -> &mut Node {
+    pub(crate) fn node(&mut self) -> &mut Node {
         self.node.as_mut().expect("node alive")
+    }
+
+    pub(crate) fn node_ref(&self) -> &Node {
+        self.node.as_ref().expect("node alive")
     }
 
     pub(crate) fn publisher<T: RosMessage + serde::Serialize>(
