@@ -106,6 +106,7 @@ async fn a_managed_node_is_silent_until_activated_and_sends_one_zero_when_deacti
                 value(a, "state").as_deref() == Some("inactive")
                     && value(a, "reason").as_deref() == Some("none")
                     && value(a, "commands_enabled").as_deref() == Some("false")
+                    && a.status[0].message.starts_with("inactive (lifecycle)")
             }))
             .await,
         "no diagnostics of a healthy, inactive node: {:?}",
@@ -185,6 +186,15 @@ async fn a_managed_node_is_silent_until_activated_and_sends_one_zero_when_deacti
         cmds.wait_since(activated, |c| count_nonzero(c) >= 3).await,
         "no commands once active: {:?}",
         cmds.all()
+    );
+    assert!(
+        diags
+            .wait_since(activated, |d| d.iter().any(|(_, a)| {
+                value(a, "state").as_deref() == Some("commanding")
+                    && value(a, "commands_enabled").as_deref() == Some("true")
+            }))
+            .await,
+        "no diagnostics of an active, commanding node"
     );
     assert!(
         cmds.all().iter().all(|(_, t)| !is_zero(t)),

@@ -168,7 +168,7 @@ pub(super) struct Control {
     lockstep: Lockstep,
     counters: Counters,
     last_report: Option<f64>,
-    last_state: Option<(u8, &'static str)>,
+    last_state: Option<(u8, &'static str, bool)>,
     planning_ms_max: f64,
     throttle: LogThrottle,
     /// Matched subscriptions of `cmd_vel` at the last command (`None` before the first).
@@ -534,15 +534,13 @@ impl Control {
             let stamp = self.clock.now().as_secs_f64();
             self.publish_cmd(&Command::zero(stamp));
         }
-        log::info!(
-            "camrl_nav: commands {}{}",
-            if gate.commands { "enabled" } else { "disabled" },
-            if gate.zero {
-                " (one zero cmd_vel sent)"
-            } else {
-                ""
-            }
-        );
+        let on = if gate.commands { "enabled" } else { "disabled" };
+        let zero = if gate.zero {
+            " (one zero cmd_vel sent)"
+        } else {
+            ""
+        };
+        log::info!("camrl_nav: commands {on}{zero}");
     }
 
     fn reconfigure(&mut self, config: NavNodeConfig) {
@@ -697,6 +695,7 @@ impl Control {
         let state = (
             diagnostic_level(out.reason.as_ref()).0,
             out.reason.as_ref().map_or("none", |r| r.label()),
+            self.commands_enabled,
         );
         let due = match self.last_report {
             None => true,
@@ -718,6 +717,7 @@ impl Control {
             reason: out.reason.as_ref(),
             rejection,
             values,
+            commands_enabled: self.commands_enabled,
         };
         let msg = diagnostics_msg(&report);
         self.planning_ms_max = 0.0;

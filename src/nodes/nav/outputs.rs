@@ -215,6 +215,8 @@ pub struct DiagnosticsReport<'a> {
     pub rejection: Option<(InputKind, &'a str)>,
     /// Named values, in order (ages, timings, counters).
     pub values: Vec<KeyValue>,
+    /// Whether `cmd_vel` is published (the lifecycle is `active`).
+    pub commands_enabled: bool,
 }
 
 /// Level and message of a decision outcome: OK while commanding or at a reached goal, WARN
@@ -236,6 +238,10 @@ pub fn diagnostics_msg(report: &DiagnosticsReport<'_>) -> DiagnosticArray {
     let (level, mut message) = diagnostic_level(report.reason);
     if let (Some(_), Some((input, text))) = (report.reason, report.rejection) {
         message = format!("stopped: {input} rejected: {text}");
+    }
+    if !report.commands_enabled {
+        // The level stays the navigator's: a node waiting for activation can see its inputs.
+        message = format!("inactive (lifecycle), no cmd_vel; navigator: {message}");
     }
     DiagnosticArray {
         header: Header::new(report.stamp, ""),
@@ -361,6 +367,7 @@ mod tests {
                 age_value("odom_age_s", Some(1.0)),
                 age_value("goal_age_s", None),
             ],
+            commands_enabled: true,
         };
         let msg = diagnostics_msg(&report);
         assert_eq!(msg.status[0].level, DiagnosticStatus::ERROR);
@@ -374,5 +381,16 @@ mod tests {
         assert!(diagnostics_msg(&rejected).status[0]
             .message
             .contains("humans rejected: frame `map`"));
+        let inactive = DiagnosticsReport {
+            reason: None,
+            commands_enabled: false,
+            ..rejected
+        };
+        let status = &diagnostics_msg(&inactive).status[0];
+        assert_eq!(status.level, DiagnosticStatus::OK);
+        assert_eq!(
+            status.message,
+            "inactive (lifecycle), no cmd_vel; navigator: commanding"
+        );
     }
 }
