@@ -278,5 +278,12 @@ async fn a_managed_node_is_silent_until_activated_and_sends_one_zero_when_deacti
         "finalized, the node still answers (until SIGTERM)"
     );
     drop(feeder);
+    // SIGINT/SIGTERM's final zero goes out in any state, finalized included.
+    let stopping = Instant::now();
     rig.stop().await;
+    let last = cmds.since(stopping);
+    assert!(
+        !last.is_empty() && last.iter().all(|(_, t)| is_zero(t)),
+        "want the final zero after shutdown: {last:?}"
+    );
 }
