@@ -38,6 +38,7 @@ use crate::sim::{
 use serde::{Deserialize, Serialize};
 use tch::{Kind, Tensor};
 
+mod crowd_rollout;
 mod policy;
 
 pub use policy::{LookaheadPolicy, SharedNet};
@@ -92,6 +93,25 @@ pub struct LookaheadConfig {
     /// leave the latest contact, whatever its value).
     #[serde(default)]
     pub collision_margin: f64,
+    /// How the collision horizon moves the humans (default: `constant_velocity`, each held
+    /// at its velocity). `orca`: ORCA among the observed humans, each preferring its current
+    /// velocity ([`crowd_rollout`]), so a human dodging another is seen swerving.
+    #[serde(default)]
+    pub collision_prediction: CollisionPrediction,
+}
+
+/// How the collision horizon predicts the humans' paths.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CollisionPrediction {
+    /// Straight lines at the observed velocities.
+    #[default]
+    ConstantVelocity,
+    /// ORCA among the humans, the robot invisible to them.
+    Orca,
+    /// Both: an action is clear only if it is clear of the straight and of the ORCA paths
+    /// (its contact is the earlier of the two).
+    Both,
 }
 
 /// Speed and acceleration limits of a holonomic base (the node's `max_speed`, `max_accel`).
@@ -138,6 +158,7 @@ impl Default for LookaheadConfig {
             value_bound: false,
             collision_horizon: 0.0,
             collision_margin: 0.0,
+            collision_prediction: CollisionPrediction::ConstantVelocity,
         }
     }
 }
@@ -194,6 +215,8 @@ pub struct Lookahead {
     contacts: Vec<f64>,
     /// The same without the margin (empty unless a margin is set).
     plain_contacts: Vec<f64>,
+    /// The humans' paths over the horizon (`collision_prediction: orca`).
+    rollout: crowd_rollout::CrowdRollout,
     values: Vec<f32>,
     scores: Vec<f64>,
     /// `[A·N]` attention in sorted-slot order; empty when the network has none.
@@ -229,6 +252,7 @@ impl Lookahead {
             bounds: Vec::new(),
             contacts: Vec::new(),
             plain_contacts: Vec::new(),
+            rollout: Default::default(),
             values: Vec::new(),
             scores: Vec::new(),
             attention: Vec::new(),
@@ -268,6 +292,11 @@ impl Lookahead {
         Self::COLLISION_MARGIN.check("collision_margin", metres)?;
         self.config.collision_margin = metres;
         Ok(())
+    }
+
+    /// Sets [`LookaheadConfig::collision_prediction`].
+    pub fn set_collision_prediction(&mut self, prediction: CollisionPrediction) {
+        self.config.collision_prediction = prediction;
     }
 
     /// Sets [`LookaheadConfig::robot_limits`] (validated: finite, positive).
@@ -346,6 +375,14 @@ impl Lookahead {
         self.bounds.clear();
         self.contacts.clear();
         self.plain_contacts.clear();
+        let prediction = self.config.collision_prediction;
+        let rolled = self.config.collision_horizon > 0.0
+            && prediction != CollisionPrediction::ConstantVelocity;
+        let straight = prediction != CollisionPrediction::Orca;
+        if rolled {
+            let steps = (self.config.collision_horizon / dt).ceil() as usize;
+            self.rollout.run(obs.humans, dt, steps);
+        }
         self.values.clear();
         self.scores.clear();
         self.attention.clear();
@@ -369,6 +406,16 @@ impl Lookahead {
                     if reached_goal {
                         return f64::INFINITY;
                     }
+                    let orca = if rolled {
+                        self.rollout
+                            .first_contact(&robot.position, &v, robot.radius, margin, horizon)
+                            .unwrap_or(f64::INFINITY)
+                    } else {
+                        f64::INFINITY
+                    };
+                    if !straight {
+                        return orca;
+                    }
                     obs.humans
                         .iter()
                         .filter_map(|h| {
@@ -379,7 +426,7 @@ impl Lookahead {
                                 horizon,
                             )
                         })
-                        .fold(f64::INFINITY, f64::min)
+                        .fold(orca, f64::min)
                 };
                 self.contacts.push(contact(margin));
                 if margin > 0.0 {
@@ -821,6 +868,46 @@ mod tests {
             ..Default::default()
         })
         .is_err());
+    }
+
+    /// Two humans walking at each other beside the robot's straight line: at constant velocity
+    /// human 0 passes 0.75 m (centre to centre; 0.6 is contact) from the straight action; rolled out by ORCA,
+    /// it dodges human 1 toward the line. `orca` and `both` see the swerve and rule the straight action
+    /// out; `both` also keeps every contact the straight lines see.
+    #[test]
+    fn the_rolled_out_crowd_rules_out_a_step_into_a_swerving_human() {
+        let r = robot((0.0, 10.0));
+        let straight = ActionSpace::default()
+            .index_of(Action::Move {
+                heading: 4,
+                speed: 4,
+            })
+            .unwrap();
+        let humans = [
+            crate::testutil::human((0.75, 4.0), (0.0, -1.0)),
+            crate::testutil::human((0.85, -1.0), (0.0, 1.0)),
+        ];
+        let run = |prediction: CollisionPrediction| {
+            let mut l = Lookahead::new(&LookaheadConfig {
+                collision_horizon: 3.5,
+                collision_prediction: prediction,
+                ..Default::default()
+            })
+            .unwrap();
+            let best = l.evaluate(&Toward, &obs(&r, &humans)).unwrap();
+            (best, l.contacts().to_vec())
+        };
+        let (cv_best, cv) = run(CollisionPrediction::ConstantVelocity);
+        let (orca_best, orca) = run(CollisionPrediction::Orca);
+        let (both_best, both) = run(CollisionPrediction::Both);
+        assert_eq!(cv_best, straight, "{:?}", cv[straight]);
+        assert!(cv[straight].is_infinite());
+        assert!(orca[straight].is_finite(), "the swerve is not seen");
+        assert_ne!(orca_best, straight);
+        assert_ne!(both_best, straight);
+        for i in 0..cv.len() {
+            assert_eq!(both[i], cv[i].min(orca[i]), "action {i}");
+        }
     }
 
     #[test]

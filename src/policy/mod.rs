@@ -34,8 +34,8 @@ pub use actions::{Action, ActionSpace, ActionSpaceConfig, ActionSpaceError};
 pub use limited::Limited;
 pub use load::{load_policy, LoadPolicyError, PolicyModel};
 pub use lookahead::{
-    best_action, Decision, HumanPrediction, Lookahead, LookaheadConfig, LookaheadConfigError,
-    LookaheadPolicy, SharedNet, VelocityLimits,
+    best_action, CollisionPrediction, Decision, HumanPrediction, Lookahead, LookaheadConfig,
+    LookaheadConfigError, LookaheadPolicy, SharedNet, VelocityLimits,
 };
 pub use model::{ModelError, ModelMetadata, ValueModel, MODEL_FORMAT_VERSION};
 pub use oracle::{Oracle, OracleConfig};

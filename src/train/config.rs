@@ -3,7 +3,9 @@
 
 use super::explorer::TimeoutTarget;
 use crate::policy::nets::{NetConfig, NetKind};
-use crate::policy::{HumanPrediction, Lookahead, LookaheadConfig, VelocityLimits};
+use crate::policy::{
+    CollisionPrediction, HumanPrediction, Lookahead, LookaheadConfig, VelocityLimits,
+};
 use crate::range::{Range, RangeError};
 use crate::sim::{Preset, ScenarioKind, SimConfig};
 use serde::{Deserialize, Serialize};
@@ -130,6 +132,9 @@ pub struct RlConfig {
     /// The collision horizon's clearance from every human, m, in training and in the model
     /// file (default: `0`); see [`LookaheadConfig::collision_margin`].
     pub lookahead_collision_margin: f64,
+    /// How the collision horizon moves the humans, in training and in the model file
+    /// (default: `constant_velocity`); see [`LookaheadConfig::collision_prediction`].
+    pub lookahead_collision_prediction: CollisionPrediction,
     /// With `targets: oracle`, relabel and store every this many states of an episode
     /// (default: `1`, all): the oracle's search costs ≈ 0.1 s a state.
     pub oracle_stride: usize,
@@ -244,6 +249,7 @@ impl Default for RlConfig {
             lookahead_value_after_terminal: true,
             lookahead_collision_horizon: 0.0,
             lookahead_collision_margin: 0.0,
+            lookahead_collision_prediction: CollisionPrediction::ConstantVelocity,
             oracle_stride: 1,
         }
     }
@@ -400,6 +406,7 @@ impl TrainConfig {
             value_bound: self.rl.value_bound,
             collision_horizon: self.rl.lookahead_collision_horizon,
             collision_margin: self.rl.lookahead_collision_margin,
+            collision_prediction: self.rl.lookahead_collision_prediction,
             ..LookaheadConfig::for_sim(&self.train_sim_config())
         }
     }

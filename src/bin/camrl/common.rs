@@ -4,7 +4,10 @@ use anyhow::{bail, Context, Result};
 use camrl::eval::parse_phase;
 use camrl::nav::NavConfig;
 use camrl::policy::nets::NetKind;
-use camrl::policy::{HumanPrediction, Limited, Oracle, OracleConfig, PolicyModel, VelocityLimits};
+use camrl::policy::{
+    CollisionPrediction, HumanPrediction, Limited, Oracle, OracleConfig, PolicyModel,
+    VelocityLimits,
+};
 use camrl::sim::{
     case_seed, scenario, OrcaParams, OrcaRobot, Phase, Preset, RobotPolicy, ScenarioKind,
     SimConfig, World,
@@ -141,6 +144,16 @@ pub struct PolicyArgs {
     /// model's).
     #[arg(long, value_name = "METRES")]
     pub collision_margin: Option<f64>,
+    /// Learned policies: how the collision horizon moves the humans: `constant_velocity`,
+    /// `orca` (ORCA among themselves) or `both` (clear of both paths) (overrides the model's).
+    #[arg(long, value_name = "PREDICTION", value_parser = parse_collision_prediction)]
+    pub collision_prediction: Option<CollisionPrediction>,
+}
+
+/// `--collision-prediction`'s value, by its YAML name.
+fn parse_collision_prediction(s: &str) -> Result<CollisionPrediction, String> {
+    serde_yaml_ng::from_str(s)
+        .map_err(|_| format!("`{s}`: expected constant_velocity, orca or both"))
 }
 
 impl Default for PolicyArgs {
@@ -156,6 +169,7 @@ impl Default for PolicyArgs {
             goal_first: false,
             collision_horizon: None,
             collision_margin: None,
+            collision_prediction: None,
         }
     }
 }
@@ -236,6 +250,11 @@ impl PolicyArgs {
         if let Some(m) = self.collision_margin.filter(|m| *m > 0.0) {
             name.push_str(&format!("_margin{m}m"));
         }
+        match self.collision_prediction {
+            Some(CollisionPrediction::Orca) => name.push_str("_orca"),
+            Some(CollisionPrediction::Both) => name.push_str("_cv+orca"),
+            _ => {}
+        }
         if self.nav_params.is_some() {
             name.push_str("_deployed");
         }
@@ -302,6 +321,9 @@ impl PreparedPolicy {
                 }
                 if let Some(m) = a.collision_margin {
                     policy.set_collision_margin(m)?;
+                }
+                if let Some(p) = a.collision_prediction {
+                    policy.set_collision_prediction(p);
                 }
                 policy.set_robot_limits(self.limits)?;
                 Ok(Box::new(policy))

@@ -160,6 +160,11 @@ impl LookaheadPolicy {
         self.engine.set_collision_margin(metres)
     }
 
+    /// Sets [`super::LookaheadConfig::collision_prediction`].
+    pub fn set_collision_prediction(&mut self, prediction: super::CollisionPrediction) {
+        self.engine.set_collision_prediction(prediction);
+    }
+
     /// Sets [`LookaheadConfig::robot_limits`] (the base's speed and acceleration limits).
     pub fn set_robot_limits(
         &mut self,
