@@ -72,9 +72,11 @@ fn save_then_load_gives_bit_identical_tensors_outputs_and_metadata() {
         let cfg = NetConfig::default_for(kind);
         let model = ValueModel::new(&cfg, 42).unwrap();
         let path = dir.path().join(format!("{kind:?}.safetensors"));
-        model.save(&path, &meta(&cfg)).unwrap();
+        // One metadata value: `meta` stamps the current second, which may tick in between.
+        let written = meta(&cfg);
+        model.save(&path, &written).unwrap();
         let (loaded, read_meta) = ValueModel::load(&path).unwrap();
-        assert_eq!(read_meta, meta(&cfg));
+        assert_eq!(read_meta, written);
         assert_eq!(ModelMetadata::read(&path).unwrap(), read_meta);
         assert_eq!(loaded.config(), &cfg);
         let (a, b_vars) = (model.variables(), loaded.variables());
