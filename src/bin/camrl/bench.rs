@@ -21,7 +21,9 @@
 
 use anyhow::{Context, Result};
 use camrl::policy::nets::{NetConfig, NetKind, HUMAN_DIM, ROBOT_DIM};
-use camrl::policy::{JointState, LookaheadConfig, LookaheadPolicy, ValueModel};
+use camrl::policy::{
+    CollisionPrediction, JointState, LookaheadConfig, LookaheadPolicy, ValueModel,
+};
 use camrl::sim::{
     case_seed, scenario, Observation, OrcaRobot, Phase, RobotPolicy, ScenarioKind, SimConfig,
     Simulator,
@@ -104,6 +106,18 @@ pub fn run(a: BenchArgs) -> Result<()> {
         let cfg = NetConfig::default_for(kind);
         let model = ValueModel::new(&cfg, 0)?;
         let mut policy = LookaheadPolicy::new(Box::new(model), &LookaheadConfig::default())?;
+        let mut shipped = match kind {
+            NetKind::CamRl => Some(LookaheadPolicy::new(
+                Box::new(ValueModel::new(&cfg, 0)?),
+                &LookaheadConfig {
+                    collision_horizon: 3.5,
+                    collision_margin: 0.4,
+                    collision_prediction: CollisionPrediction::Both,
+                    ..LookaheadConfig::default()
+                },
+            )?),
+            _ => None,
+        };
         for &n in &a.decision_humans {
             let d = decision_latency(&mut policy, n, budget)?;
             let gemms = gemm_plan(&cfg, n as i64, d.states as i64);
@@ -129,6 +143,27 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 unit: "ms".into(),
             });
             table.push(row.with_ratio());
+            if let Some(shipped) = shipped.as_mut() {
+                // What the node runs with the shipped file: the collision horizon over the
+                // straight and the ORCA-rolled-out human paths on top of the same forward.
+                let h = decision_latency(shipped, n, budget)?;
+                let name = format!(
+                    "decision, {kind:?}, {} actions, one thread, 3.5 s horizon over straight + ORCA paths",
+                    h.states
+                );
+                let mut row = Row::new(
+                    &name,
+                    format!("{n} humans"),
+                    "ms",
+                    vec![("p50".into(), h.p50), ("p99".into(), h.p99)],
+                );
+                row.yardstick = Some(Yardstick {
+                    name: "the same decision without the collision horizon".into(),
+                    value: d.p50,
+                    unit: "ms".into(),
+                });
+                table.push(row.with_ratio());
+            }
         }
     }
     for &kind in &kinds {
