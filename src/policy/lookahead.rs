@@ -215,7 +215,7 @@ pub struct Lookahead {
     contacts: Vec<f64>,
     /// The same without the margin (empty unless a margin is set).
     plain_contacts: Vec<f64>,
-    /// The humans' paths over the horizon (`collision_prediction: orca`).
+    /// The humans' paths over the horizon (`collision_prediction: orca` or `both`).
     rollout: crowd_rollout::CrowdRollout,
     values: Vec<f32>,
     scores: Vec<f64>,

@@ -136,7 +136,8 @@ pub struct RlConfig {
     /// (default: `constant_velocity`); see [`LookaheadConfig::collision_prediction`].
     pub lookahead_collision_prediction: CollisionPrediction,
     /// With `targets: oracle`, relabel and store every this many states of an episode
-    /// (default: `1`, all): the oracle's search costs ≈ 0.1 s a state.
+    /// (default: `1`, all): the oracle's search is the cost (probe p26, stride 2: ≈ 0.3 RL
+    /// episodes/s, against ≈ 1 without relabelling).
     pub oracle_stride: usize,
 }
 

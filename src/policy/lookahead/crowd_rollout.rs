@@ -32,7 +32,6 @@ impl CrowdRollout {
         self.states.clear();
         self.states.extend_from_slice(humans);
         self.positions.resize_with(steps + 1, Vec::new);
-        self.positions.truncate(steps + 1);
         for k in 0..=steps {
             self.positions[k].clear();
             self.positions[k].extend(self.states.iter().map(|h| h.position));
