@@ -16,10 +16,19 @@
 //!    shortest in time on the search lattice;
 //! 3. positions are merged per step on a grid of `resolution` m (the lattice), and the search
 //!    gives up after `max_expansions` nodes: then no plan is reported and the oracle drives
-//!    straight at the goal (the episode's outcome says what that gives).
+//!    straight at the goal (the episode's outcome says what that gives);
+//! 4. with `limits` (a base's speed and acceleration limits, as the node applies them), a node
+//!    also carries the robot's velocity: an action's velocity is first passed through
+//!    [`limit_velocity`] from the node's, so the plan is one the base as deployed drives
+//!    exactly, and the heuristic counts the steps to speed up. Nodes are still merged per
+//!    position cell (the first to arrive keeps its velocity): not complete, but keyed on the
+//!    velocity too the search expands ~81× the nodes and found 1 of 20 training crossings in
+//!    100 000 expansions; merged it finds 20 of 20, 0.7 % longer than without limits, at
+//!    ≈ 2.5× the search time.
 
 use super::actions::{ActionSpace, ActionSpaceConfig};
-use crate::geometry::{swept_min_distance, Vec2};
+use super::lookahead::VelocityLimits;
+use crate::geometry::{limit_velocity, swept_min_distance, Vec2};
 use crate::sim::{Observation, PolicyError, RewardKind, RobotPolicy, SimConfig, Simulator, World};
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashSet};
@@ -35,6 +44,9 @@ pub struct OracleConfig {
     pub clearance: f64,
     /// Node budget of one search (default: `400000`).
     pub max_expansions: usize,
+    /// The base's speed and acceleration limits the plan must keep (default: none: velocity
+    /// changes are instantaneous, as in the paper's simulator).
+    pub limits: Option<VelocityLimits>,
 }
 
 impl Default for OracleConfig {
@@ -44,6 +56,7 @@ impl Default for OracleConfig {
             resolution: 0.02,
             clearance: 0.0,
             max_expansions: 400_000,
+            limits: None,
         }
     }
 }
@@ -167,6 +180,10 @@ pub fn plan(world: &World, cfg: &SimConfig, config: &OracleConfig) -> Result<Pla
             config.resolution
         )));
     }
+    if let Some(l) = &config.limits {
+        l.validate()
+            .map_err(|e| PolicyError::Backend(format!("oracle: {e}")))?;
+    }
     let space =
         ActionSpace::new(&config.actions).map_err(|e| PolicyError::Backend(e.to_string()))?;
     let robot = &world.robot;
@@ -177,23 +194,46 @@ pub fn plan(world: &World, cfg: &SimConfig, config: &OracleConfig) -> Result<Pla
     let elapsed = (world.time / dt).round().max(0.0) as usize;
     let horizon = last_step(cfg).saturating_sub(elapsed);
     let future = Future::simulate(world, cfg, horizon)?;
-    let reach = robot.v_pref * dt;
-    let heuristic = |p: &Vec2| {
+    // The base's limits as (speed cap, largest velocity change a step).
+    let dv = config.limits.map(|l| (l.max_speed, l.max_accel * dt));
+    let top = dv.map_or(robot.v_pref, |(max_speed, _)| max_speed.min(robot.v_pref));
+    // Steps still needed from `p` at velocity `v`, at least one (the goal is tested after a
+    // step): admissible, since a step covers at most the speed it ends with × Δt, and on a
+    // limited base that speed grows by at most max_dv a step.
+    let heuristic = |p: &Vec2, v: &Vec2| {
         let d = (robot.goal - p).norm() - robot.radius;
-        if d <= 0.0 || reach <= 0.0 {
-            0.0
-        } else {
-            // Steps still needed, at least one (the goal is tested after a step).
-            (d / reach).ceil().max(1.0)
+        if d <= 0.0 || top <= 0.0 {
+            return 0.0;
         }
+        let mut steps = 0.0;
+        let mut left = d;
+        if let Some((_, max_dv)) = dv {
+            let mut speed = v.norm().min(top);
+            while speed < top && left > 1e-9 {
+                speed = (speed + max_dv).min(top);
+                left -= speed * dt;
+                steps += 1.0;
+            }
+        }
+        if left > 1e-9 {
+            steps += (left / (top * dt) - 1e-9).ceil();
+        }
+        f64::max(steps, 1.0)
     };
     let touching = |d: f64| match cfg.reward.kind {
         RewardKind::Paper => d <= config.clearance,
         RewardKind::CrowdNav => d < config.clearance,
     };
-    // Node store: position, parent, action index.
+    // The velocity an action gives from a node's: the action's own, or, on a limited base,
+    // the node's changed toward it within the limits.
+    let reachable = |from: &Vec2, a: &Vec2| match dv {
+        None => *a,
+        Some((max_speed, max_dv)) => limit_velocity(*a, *from, max_speed, max_dv),
+    };
+    // Node store: position, velocity it arrived with, parent.
     let mut pos: Vec<Vec2> = vec![robot.position];
-    let mut parent: Vec<(usize, usize)> = vec![(usize::MAX, 0)];
+    let mut vel: Vec<Vec2> = vec![robot.velocity];
+    let mut parent: Vec<usize> = vec![usize::MAX];
     let mut seen: HashSet<(usize, i64, i64)> = HashSet::new();
     let cell = |p: &Vec2| {
         (
@@ -203,12 +243,13 @@ pub fn plan(world: &World, cfg: &SimConfig, config: &OracleConfig) -> Result<Pla
     };
     let mut open = BinaryHeap::new();
     open.push(Node {
-        f: heuristic(&robot.position),
+        f: heuristic(&robot.position, &robot.velocity),
         left: (robot.goal - robot.position).norm(),
         step: 0,
         id: 0,
     });
     let mut expansions = 0;
+    let mut successors: Vec<Vec2> = Vec::with_capacity(velocities.len());
     while let Some(node) = open.pop() {
         if expansions >= config.max_expansions {
             break;
@@ -219,6 +260,9 @@ pub fn plan(world: &World, cfg: &SimConfig, config: &OracleConfig) -> Result<Pla
             continue;
         }
         let p = pos[node.id];
+        let from = vel[node.id];
+        successors.clear();
+        successors.extend(velocities.iter().map(|a| reachable(&from, a)));
         let (now, next) = (&future.positions[k], &future.positions[k + 1]);
         let clear = |q: &Vec2| {
             now.iter()
@@ -229,32 +273,30 @@ pub fn plan(world: &World, cfg: &SimConfig, config: &OracleConfig) -> Result<Pla
                 })
         };
         // A goal reached from here: the action that ends nearest the goal's centre.
-        let arrival = velocities
+        let arrival = successors
             .iter()
-            .enumerate()
-            .map(|(a, v)| (a, p + v * dt))
+            .map(|v| (*v, p + v * dt))
             .filter(|(_, q)| (robot.goal - q).norm() < robot.radius && clear(q))
             .min_by(|x, y| {
                 (robot.goal - x.1)
                     .norm()
                     .total_cmp(&(robot.goal - y.1).norm())
             });
-        if let Some((a, _)) = arrival {
-            let mut steps = vec![a];
+        if let Some((v, _)) = arrival {
+            let mut steps = vec![v];
             let mut at = node.id;
             while at != 0 {
-                let (up, action) = parent[at];
-                steps.push(action);
-                at = up;
+                steps.push(vel[at]);
+                at = parent[at];
             }
             steps.reverse();
             return Ok(Plan {
-                velocities: steps.into_iter().map(|i| velocities[i]).collect(),
+                velocities: steps,
                 found: true,
                 expansions,
             });
         }
-        for (a, v) in velocities.iter().enumerate() {
+        for v in &successors {
             let q = p + v * dt;
             if !clear(&q) {
                 continue;
@@ -263,13 +305,14 @@ pub fn plan(world: &World, cfg: &SimConfig, config: &OracleConfig) -> Result<Pla
             if !seen.insert((k + 1, cx, cy)) {
                 continue;
             }
-            let h = heuristic(&q);
+            let h = heuristic(&q, v);
             if k + 1 + h as usize > horizon {
                 continue;
             }
             let id = pos.len();
             pos.push(q);
-            parent.push((node.id, a));
+            vel.push(*v);
+            parent.push(node.id);
             open.push(Node {
                 f: (k + 1) as f64 + h,
                 left: (robot.goal - q).norm(),
@@ -477,6 +520,64 @@ mod tests {
             rec.time > 7.75,
             "it cannot have gone straight: {}",
             rec.time
+        );
+    }
+
+    #[test]
+    fn a_limited_plan_keeps_the_limits_and_replays_exactly_through_them() {
+        use crate::policy::Limited;
+        let cfg = SimConfig::preset(Preset::Paper);
+        let limits = VelocityLimits {
+            max_speed: 0.9,
+            max_accel: 2.0,
+        };
+        let config = OracleConfig {
+            limits: Some(limits),
+            resolution: 0.05,
+            max_expansions: 100_000,
+            ..OracleConfig::default()
+        };
+        // Empty crowd, 15.7 m to the goal disc: at best 0.5 m/s, then 0.9 m/s (two steps to
+        // the cap): 0.125 + 0.225·n ≥ 15.7 → 1 + 70 steps, straight ahead.
+        let mut world = scenario::generate(ScenarioKind::Circle, &cfg, 0, 1000);
+        let p = plan(&world, &cfg, &config).unwrap();
+        assert!(p.found);
+        assert_eq!(p.velocities.len(), 71);
+        assert!(
+            p.velocities.iter().all(|v| v.x.abs() < 1e-9 && v.y > 0.0),
+            "{p:?}"
+        );
+        let mut found = 0;
+        for i in 0..6 {
+            let seed = 1000 + i as u64;
+            world = scenario::generate(ScenarioKind::Circle, &cfg, 10, seed);
+            let mut oracle = Limited::new(Box::new(Oracle::new(config.clone())), limits).unwrap();
+            let (rec, _) = run_episode(&mut world, &cfg, &mut oracle, i, seed, false).unwrap();
+            let p = plan(
+                &scenario::generate(ScenarioKind::Circle, &cfg, 10, seed),
+                &cfg,
+                &config,
+            )
+            .unwrap();
+            if !p.found {
+                continue;
+            }
+            found += 1;
+            let mut previous = Vec2::zeros();
+            for v in &p.velocities {
+                assert!(v.norm() <= limits.max_speed + 1e-9, "{v:?}");
+                assert!((v - previous).norm() <= limits.max_accel * cfg.time_step + 1e-9);
+                previous = *v;
+            }
+            // Through the navigator's own limiter the plan is unchanged: it succeeds in its
+            // time, clear of every human.
+            assert_eq!(rec.outcome, Outcome::Success, "case {i}");
+            assert!((rec.time - p.duration(cfg.time_step).unwrap()).abs() < 1e-9);
+            assert!(rec.min_separation > 0.0);
+        }
+        assert!(
+            found >= 5,
+            "the limited oracle found only {found} of 6 crossings"
         );
     }
 }

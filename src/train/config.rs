@@ -54,9 +54,9 @@ pub struct ImitationConfig {
     /// still collected (they fill the replay memory as in a full run), the epochs are skipped
     /// (default: none). For RL probes from one imitation model.
     pub from_model: Option<PathBuf>,
-    /// Pass the ORCA demonstrator's commands through the top-level `robot_limits` (default:
-    /// `false`: the demonstrator changes velocity instantly), so the demonstrations show
-    /// the robot as deployed.
+    /// Hold the demonstrator to the top-level `robot_limits` (default: `false`: the
+    /// demonstrator changes velocity instantly), so the demonstrations show the robot as
+    /// deployed: ORCA's commands pass through the limits, the oracle plans within them.
     pub limited_demonstrator: bool,
 }
 
@@ -507,19 +507,13 @@ impl TrainConfig {
                 "imitation.limited_demonstrator needs robot_limits",
             ));
         }
-        if self.imitation.demonstrator == Demonstrator::Oracle {
-            if self.imitation.limited_demonstrator {
-                return Err(ConfigError::Conflict(
-                    "imitation.demonstrator oracle plans without acceleration limits; \
-                     imitation.limited_demonstrator must be false",
-                ));
-            }
-            if self.train_sim_config().robot_visible {
-                return Err(ConfigError::Conflict(
-                    "imitation.demonstrator oracle needs the humans to ignore the robot \
-                     (train_sim.robot_visible false)",
-                ));
-            }
+        if self.imitation.demonstrator == Demonstrator::Oracle
+            && self.train_sim_config().robot_visible
+        {
+            return Err(ConfigError::Conflict(
+                "imitation.demonstrator oracle needs the humans to ignore the robot \
+                 (train_sim.robot_visible false)",
+            ));
         }
         if let Some(l) = &self.robot_limits {
             l.validate().map_err(ConfigError::RobotLimits)?;

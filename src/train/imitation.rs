@@ -5,7 +5,7 @@
 use super::config::{Demonstrator, TrainConfig};
 use super::explorer::{return_targets, sample_episode, EpisodeError};
 use super::replay::ReplayMemory;
-use crate::policy::{Limited, Oracle, OracleConfig};
+use crate::policy::{Limited, Oracle, OracleConfig, VelocityLimits};
 use crate::sim::{case_seed, scenario, OrcaParams, OrcaRobot, Outcome, Phase, RobotPolicy};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -14,11 +14,12 @@ use std::sync::Mutex;
 /// a good crossing, not the shortest one to the centimetre, so its lattice is coarser and its
 /// budget smaller than the tables' reference (whose ≈ 1.3 s of search per 10-human case made
 /// 3 000 demonstrations take over an hour of CPU).
-pub(super) fn demonstrating_oracle(clearance: f64) -> OracleConfig {
+pub(super) fn demonstrating_oracle(clearance: f64, limits: Option<VelocityLimits>) -> OracleConfig {
     OracleConfig {
         resolution: 0.05,
         clearance,
         max_expansions: 100_000,
+        limits,
         ..OracleConfig::default()
     }
 }
@@ -65,6 +66,7 @@ pub fn collect_demonstrations(
                     Demonstrator::Orca => Box::new(OrcaRobot::new(params)),
                     Demonstrator::Oracle => Box::new(Oracle::new(demonstrating_oracle(
                         cfg.imitation.safety_space,
+                        limits,
                     ))),
                 };
                 let mut robot: Box<dyn RobotPolicy> = match limits {
@@ -136,7 +138,6 @@ pub fn collect_demonstrations(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::policy::VelocityLimits;
     use crate::train::ImitationConfig;
 
     #[test]
@@ -163,9 +164,11 @@ mod tests {
     }
 
     #[test]
-    fn the_oracle_refuses_a_visible_robot_or_a_limited_demonstrator() {
+    fn the_oracle_refuses_a_visible_robot_and_plans_within_the_limits_when_asked() {
         let cfg = TrainConfig {
+            humans: 5,
             imitation: ImitationConfig {
+                episodes: 6,
                 demonstrator: Demonstrator::Oracle,
                 ..ImitationConfig::default()
             },
@@ -176,11 +179,19 @@ mod tests {
         visible.train_sim.robot_visible = Some(true);
         assert!(visible.validate().is_err());
         let mut limited = cfg;
+        limited.imitation.limited_demonstrator = true;
+        assert!(limited.validate().is_err(), "limited without robot_limits");
         limited.robot_limits = Some(VelocityLimits {
             max_speed: 1.0,
             max_accel: 2.0,
         });
-        limited.imitation.limited_demonstrator = true;
-        assert!(limited.validate().is_err());
+        limited.validate().unwrap();
+        let mut memory = ReplayMemory::new(10_000, limited.humans);
+        let bar = indicatif::ProgressBar::hidden();
+        let stats = collect_demonstrations(&limited, &mut memory, 2, &bar).unwrap();
+        // The limited oracle still crosses every case; from rest it needs a step more than
+        // the straight line's 63 to reach full speed.
+        assert_eq!((stats.kept, stats.successes), (6, 6), "{stats:?}");
+        assert!(stats.transitions >= 6 * 64, "{stats:?}");
     }
 }

@@ -302,7 +302,12 @@ impl PreparedPolicy {
                 safety_space: a.safety_space,
                 ..self.orca
             }))),
-            ("oracle", _) => Ok(Box::new(Oracle::new(OracleConfig::default()))),
+            // With --nav-params the oracle plans within the base's limits: the reference for
+            // the robot as deployed.
+            ("oracle", _) => Ok(Box::new(Oracle::new(OracleConfig {
+                limits: self.limits,
+                ..OracleConfig::default()
+            }))),
             (_, Some(model)) => {
                 let mut policy = model
                     .policy()
