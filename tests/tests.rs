@@ -7,6 +7,8 @@ mod nav_bad_input;
 mod nav_core;
 // Paired comparison of two real evaluations (ORCA safety space 0 vs 0.15, 20 cases): pairing, counts, Wilcoxon vs a direct computation, `camrl compare`.
 mod eval_compare;
+// `camrl reproduce` on 2 cases with the shipped models: every row, as deployed and with a visible robot (--add-visible), Table 5 sections.
+mod reproduce;
 // Training end to end on a tiny budget: loss, model file, resume.
 mod train_smoke;
 // ROS 2 over loopback DDS: Twist round trips camrl -> camrl and Cyclone DDS -> camrl on resolved topics (5 s timeouts).

@@ -8,7 +8,10 @@
 //!    circle crossing with 10 humans), Table 4 = the same with 5 humans; `--cases` test cases
 //!    each (seeds 1000 + i, the paper: 500);
 //! 3. every (world, method) is evaluated with `eval::evaluate` and its report written to
-//!    `<out>/<method>_<scenario>_<n>h.json` (`--resume` reuses a report that matches);
+//!    `<out>/<method>_<scenario>_<n>h.json` (`--resume` reuses a report that matches); with
+//!    `--nav-params` CAM-RL and the oracle again as deployed (`_deployed`: the node's
+//!    limits), with `--add-visible` every method but the oracle again with humans that react
+//!    to the robot (`_visible`);
 //! 4. Table 5: CAM-RL ("pair 1") against each other method on circle crossing with 10 humans,
 //!    one-sided `less`, z and p per metric;
 //! 5. Tables 3–5 are printed and written to `<out>/tables.md`; Fig. 5: one test case
@@ -46,10 +49,15 @@ pub struct ReproduceArgs {
     #[arg(long, default_value = "paper")]
     preset: Preset,
     /// Humans react to the robot (default: the robot is invisible to them).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "add_visible")]
     visible: bool,
+    /// Also evaluate every method but the oracle with humans that react to the robot: rows
+    /// `<method>_visible` in every table, and their own Wilcoxon test.
+    #[arg(long)]
+    add_visible: bool,
     /// Add CAM-RL-as-deployed rows: its commands through camrl_nav's speed and acceleration
-    /// limits from this node parameter file (e.g. `params/camrl_nav.yaml`).
+    /// limits from this node parameter file (e.g. `params/camrl_nav.yaml`), and the oracle's
+    /// row for the same base (it plans within the limits).
     #[arg(long, value_name = "FILE")]
     nav_params: Option<PathBuf>,
     /// Add rows of every learned method with the simulator's forecast in its lookahead
@@ -75,6 +83,9 @@ const LEARNED: [&str; 4] = ["cadrl", "lstm_rl", "sarl", "cam_rl"];
 
 /// The reference planner (not a method: it knows the humans' future), left out of Table 5.
 const ORACLE: &str = "oracle";
+
+/// Suffix of the rows with humans that react to the robot (`--add-visible`).
+const VISIBLE: &str = "_visible";
 
 /// The method every Table 5 row starts from.
 const PROPOSED: &str = "cam_rl";
@@ -127,7 +138,31 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             let path = a
                 .out
                 .join(format!("{}_{kind}_{humans}h.json", p.display_name()));
-            reports.push(report_for(&a, &spec, p, &path)?);
+            reports.push(report_for(&a, &spec, p, &p.display_name(), &path)?);
+        }
+    }
+    if a.add_visible {
+        let visible = SimConfig {
+            robot_visible: true,
+            ..sim.clone()
+        };
+        for &(_, kind, humans) in &WORLDS {
+            for p in methods
+                .iter()
+                .filter(|p| !p.display_name().starts_with(ORACLE))
+            {
+                let spec = EvalSpec {
+                    sim: visible.clone(),
+                    scenario: kind,
+                    n_humans: humans,
+                    phase: Phase::Test,
+                    first_case: 0,
+                    cases: a.cases,
+                };
+                let name = format!("{}{VISIBLE}", p.display_name());
+                let path = a.out.join(format!("{name}_{kind}_{humans}h.json"));
+                reports.push(report_for(&a, &spec, p, &name, &path)?);
+            }
         }
     }
 
@@ -206,12 +241,15 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
         }));
     }
     if let Some(file) = &a.nav_params {
-        if let Some(cam) = methods.iter().find(|m| m.policy == PROPOSED).cloned() {
-            methods.push(PolicyArgs {
-                nav_params: Some(file.clone()),
-                ..cam
-            });
-        }
+        let deployed: Vec<PolicyArgs> = methods
+            .iter()
+            .filter(|m| m.policy == PROPOSED || m.policy == ORACLE)
+            .cloned()
+            .collect();
+        methods.extend(deployed.into_iter().map(|m| PolicyArgs {
+            nav_params: Some(file.clone()),
+            ..m
+        }));
     }
     warn_skipped(&skipped, &a.models);
     Ok((methods, skipped))
@@ -232,12 +270,12 @@ fn report_for(
     a: &ReproduceArgs,
     spec: &EvalSpec,
     p: &PreparedPolicy,
+    name: &str,
     path: &Path,
 ) -> Result<EvalReport> {
-    let name = p.display_name();
     if a.resume && path.is_file() {
         match read_report(path) {
-            Ok(r) if matches(&r, spec, &name) => {
+            Ok(r) if matches(&r, spec, name) => {
                 eprintln!("reusing {}", path.display());
                 return Ok(r);
             }
@@ -246,7 +284,7 @@ fn report_for(
         }
     }
     let factory = || p.build().map_err(|e| EvalError::Policy(format!("{e:#}")));
-    let report = evaluate(spec, &name, &factory, a.threads, !a.quiet).with_context(|| {
+    let report = evaluate(spec, name, &factory, a.threads, !a.quiet).with_context(|| {
         format!(
             "evaluating {name} on {} crossing with {} humans",
             spec.scenario, spec.n_humans
@@ -318,7 +356,10 @@ fn tables(a: &ReproduceArgs, reports: &[EvalReport], skipped: &[String]) -> Resu
             let mut table = ComparisonTable::default();
             // Like with like: the deployable rows here (the forecast rows get their own test).
             for other in circle10.iter().filter(|r| {
-                r.policy != PROPOSED && r.policy != ORACLE && !r.policy.ends_with("_forecast")
+                r.policy != PROPOSED
+                    && !r.policy.starts_with(ORACLE)
+                    && !r.policy.ends_with("_forecast")
+                    && !r.policy.ends_with(VISIBLE)
             }) {
                 table
                     .comparisons
@@ -341,6 +382,22 @@ fn tables(a: &ReproduceArgs, reports: &[EvalReport], skipped: &[String]) -> Resu
             .iter()
             .filter(|r| r.policy.ends_with("_forecast") && r.policy != forecast_first)
         {
+            table
+                .comparisons
+                .push(compare_reports(first, other, &WilcoxonOptions::paper())?);
+        }
+        s.push_str(&table.to_markdown());
+        s.push('\n');
+    }
+    let visible_first = format!("{PROPOSED}{VISIBLE}");
+    if let Some(first) = circle10.iter().find(|r| r.policy == visible_first) {
+        s.push_str("\n### Table 5 with humans that react to the robot (`_visible` rows)\n\n");
+        let mut table = ComparisonTable::default();
+        for other in circle10.iter().filter(|r| {
+            r.policy.ends_with(VISIBLE)
+                && r.policy != visible_first
+                && !r.policy.contains("_deployed")
+        }) {
             table
                 .comparisons
                 .push(compare_reports(first, other, &WilcoxonOptions::paper())?);
