@@ -12,10 +12,10 @@
 //!    [`NavTopics`];
 //! 2. [`build_policy`] makes the robot policy (a model file through
 //!    [`crate::policy::load_policy`], or ORCA);
-//! 3. [`NavNode::start`] subscribes, converts every message (`inputs.rs`) and hands it to the
-//!    control thread (`control.rs`), which ticks the navigator when the schedule says
-//!    ([`TimerSchedule`] or [`Lockstep`], `schedule.rs`) and publishes what `outputs.rs`
-//!    builds.
+//! 3. [`NavNode::start`] (`node.rs`) subscribes (`subscriptions.rs`), converts every
+//!    message (`inputs.rs`) and hands it to the control thread (`control/`), which ticks
+//!    the navigator when the schedule says ([`TimerSchedule`] or [`Lockstep`],
+//!    `schedule.rs`) and publishes what `outputs.rs` builds.
 //!
 //! As a managed node ([`gate_for`], `lifecycle.rs`) the lifecycle gates step 3's
 //! `cmd_vel`: nothing until `activate` unless `autostart`, one zero on `deactivate` and
@@ -30,9 +30,12 @@ mod inputs;
 mod lifecycle;
 mod node;
 mod outputs;
+mod param_updates;
 mod params;
 mod replay;
 mod schedule;
+mod setup;
+mod subscriptions;
 mod throttle;
 
 pub use frames::{goal_to_odom, humans_to_odom, FramedGoal};
@@ -40,7 +43,7 @@ pub use inputs::{
     check_frame, goal_input, humans_input, odom_input, people_input, person_id, ConvertError,
 };
 pub use lifecycle::{gate_for, Gate};
-pub use node::{build_policy, NavNode, NavNodeError, NavNodeSetup, NavTopics, NODE_NAME};
+pub use node::NavNode;
 pub use outputs::{
     age_value, command_from_twist, diagnostic_level, diagnostics_msg, markers_msg,
     twist_from_command, twist_stamped_from_command, DiagnosticsReport, MarkerScene,
@@ -51,3 +54,4 @@ pub use params::{
 };
 pub use replay::{replay, ReplayClock, ReplayConfig, ReplaySummary, ReplayTick, ReplayTopics};
 pub use schedule::{pair_time, Lockstep, PairInput, TimerSchedule};
+pub use setup::{build_policy, NavNodeError, NavNodeSetup, NavTopics, NODE_NAME};

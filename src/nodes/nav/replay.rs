@@ -50,9 +50,9 @@ use std::fmt;
 use std::path::PathBuf;
 
 use super::inputs::{goal_input, humans_input, odom_input, people_input};
-use super::node::NavNodeSetup;
 use super::outputs::command_from_twist;
 use super::schedule::{pair_time, Lockstep, PairInput, TimerSchedule};
+use super::setup::NavNodeSetup;
 use crate::bag::{BagError, BagMessage, BagReader, MessageView};
 use crate::nav::{
     Command, GoalInput, HumansInput, NavTime, Navigator, OdomInput, TickAction, TickOutput,
