@@ -50,16 +50,34 @@ fn reproduce_writes_every_row_deployed_and_visible_included() {
         }
     }
     assert!(row("cam_rl_deployed") && row("oracle_deployed"), "{tables}");
+    for name in [
+        "oracle_visible",
+        "cam_rl_deployed_visible",
+        "oracle_deployed_visible",
+    ] {
+        assert!(!row(name), "unexpected `{name}` row:\n{tables}");
+    }
+    // Every world's table lists the plain rows, then as deployed, then visible.
+    let order: Vec<&str> = tables
+        .lines()
+        .filter_map(|l| l.strip_prefix("| ")?.split(" |").next())
+        .filter(|n| ["cam_rl", "cam_rl_deployed", "cam_rl_visible"].contains(n))
+        .collect();
     assert!(
-        !row("oracle_visible"),
-        "the oracle has no visible row:\n{tables}"
+        order.starts_with(&["cam_rl", "cam_rl_deployed", "cam_rl_visible"]),
+        "rows out of order: {order:?}"
     );
     assert!(
         tables.contains("humans that react to the robot"),
         "{tables}"
     );
     for world in ["circle_10h", "square_10h", "circle_5h", "square_5h"] {
-        for name in ["cam_rl", "oracle_deployed", "sarl_visible"] {
+        for name in [
+            "cam_rl",
+            "cam_rl_deployed",
+            "oracle_deployed",
+            "sarl_visible",
+        ] {
             let f = out.join(format!("{name}_{world}.json"));
             assert!(f.is_file(), "missing {}", f.display());
         }

@@ -87,6 +87,9 @@ const ORACLE: &str = "oracle";
 /// Suffix of the rows with humans that react to the robot (`--add-visible`).
 const VISIBLE: &str = "_visible";
 
+/// Suffix of the as-deployed rows (`--nav-params`).
+const DEPLOYED: &str = "_deployed";
+
 /// The method every Table 5 row starts from.
 const PROPOSED: &str = "cam_rl";
 
@@ -124,21 +127,30 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         a.out.display()
     );
 
+    // Order of work (each report is written as it is done, so `--resume` continues): every
+    // method in every world, the as-deployed rows in Table 3's circle world only (the node's
+    // world), then the `_visible` rows, then the as-deployed rows of the other worlds (the
+    // deployed oracle is the slowest row of all); the tables list them in world order.
+    let spec = |sim: &SimConfig, kind, n_humans| EvalSpec {
+        sim: sim.clone(),
+        scenario: kind,
+        n_humans,
+        phase: Phase::Test,
+        first_case: 0,
+        cases: a.cases,
+    };
+    let deployed = |p: &PreparedPolicy| p.display_name().ends_with(DEPLOYED);
     let mut reports: Vec<EvalReport> = Vec::new();
-    for &(_, kind, humans) in &WORLDS {
+    let mut later = Vec::new();
+    for (w, &(_, kind, humans)) in WORLDS.iter().enumerate() {
         for p in &methods {
-            let spec = EvalSpec {
-                sim: sim.clone(),
-                scenario: kind,
-                n_humans: humans,
-                phase: Phase::Test,
-                first_case: 0,
-                cases: a.cases,
-            };
-            let path = a
-                .out
-                .join(format!("{}_{kind}_{humans}h.json", p.display_name()));
-            reports.push(report_for(&a, &spec, p, &p.display_name(), &path)?);
+            if deployed(p) && w > 0 {
+                later.push((kind, humans, p));
+                continue;
+            }
+            let name = p.display_name();
+            let path = a.out.join(format!("{name}_{kind}_{humans}h.json"));
+            reports.push(report_for(&a, &spec(&sim, kind, humans), p, &name, &path)?);
         }
     }
     if a.add_visible {
@@ -149,22 +161,38 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         for &(_, kind, humans) in &WORLDS {
             for p in methods
                 .iter()
-                .filter(|p| !p.display_name().starts_with(ORACLE))
+                .filter(|p| !p.display_name().starts_with(ORACLE) && !deployed(p))
             {
-                let spec = EvalSpec {
-                    sim: visible.clone(),
-                    scenario: kind,
-                    n_humans: humans,
-                    phase: Phase::Test,
-                    first_case: 0,
-                    cases: a.cases,
-                };
                 let name = format!("{}{VISIBLE}", p.display_name());
                 let path = a.out.join(format!("{name}_{kind}_{humans}h.json"));
-                reports.push(report_for(&a, &spec, p, &name, &path)?);
+                reports.push(report_for(
+                    &a,
+                    &spec(&visible, kind, humans),
+                    p,
+                    &name,
+                    &path,
+                )?);
             }
         }
     }
+    for (kind, humans, p) in later {
+        let name = p.display_name();
+        let path = a.out.join(format!("{name}_{kind}_{humans}h.json"));
+        reports.push(report_for(&a, &spec(&sim, kind, humans), p, &name, &path)?);
+    }
+    // World order, then plain, as deployed, visible (stable: method order kept within).
+    reports.sort_by_key(|r| {
+        let world = WORLDS
+            .iter()
+            .position(|w| w.1 == r.scenario && w.2 == r.n_humans)
+            .unwrap_or(WORLDS.len());
+        let kind = if r.policy.ends_with(VISIBLE) {
+            2
+        } else {
+            usize::from(r.policy.ends_with(DEPLOYED))
+        };
+        (world, kind)
+    });
 
     let text = tables(&a, &reports, &skipped)?;
     print!("{text}");
@@ -394,9 +422,7 @@ fn tables(a: &ReproduceArgs, reports: &[EvalReport], skipped: &[String]) -> Resu
         s.push_str("\n### Table 5 with humans that react to the robot (`_visible` rows)\n\n");
         let mut table = ComparisonTable::default();
         for other in circle10.iter().filter(|r| {
-            r.policy.ends_with(VISIBLE)
-                && r.policy != visible_first
-                && !r.policy.contains("_deployed")
+            r.policy.ends_with(VISIBLE) && r.policy != visible_first && !r.policy.contains(DEPLOYED)
         }) {
             table
                 .comparisons
