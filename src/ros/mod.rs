@@ -53,7 +53,7 @@ pub use clock::{
     create_clock_publisher, create_clock_subscription, follow_clock, secs_from_time,
     time_from_secs, ClockUpdate, RosClock, CLOCK_TOPIC,
 };
-pub use msgs::{from_cdr, to_cdr, MsgError, RosMessage, RosService};
+pub use msgs::{from_cdr, to_cdr, MsgError, RosAction, RosMessage, RosService};
 pub use names::{
     expand_topic_name, validate_full_topic_name, validate_namespace, validate_node_name,
     validate_topic_name, NameError, NameKind, NameResolver, NodeIdentity, RemapRule, TopicName,
@@ -63,8 +63,9 @@ pub use params::{
     ParamKind, ParamSet, ParamSource, ParamSpec, ParamValidator, ParamValue, USE_SIM_TIME,
 };
 pub use participant::{
-    create_client, create_publisher, create_server, create_subscription, new_node, DdsConfig,
-    DiscoveryRange, ParticipantError, MAX_DOMAIN_ID,
+    create_action_client, create_action_server, create_client, create_publisher, create_server,
+    create_subscription, new_node, ActionClientOf, ActionServerOf, DdsConfig, DiscoveryRange,
+    ParticipantError, MAX_DOMAIN_ID,
 };
 pub use ros_args::{NameOverride, NamePart, RosArgs, RosArgsError};
 pub use tf::{Isometry, TfBuffer, TfError};

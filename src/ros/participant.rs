@@ -22,13 +22,16 @@
 
 use std::net::Ipv4Addr;
 
+use ros2_client::action::{ActionClientQosPolicies, ActionServerQosPolicies};
 use ros2_client::{
-    Client, Context, Node, NodeOptions, Publisher, QosProfile, Server, ServiceMapping, Subscription,
+    ActionClient, ActionServer, Client, Context, Node, NodeOptions, Publisher, QosProfile, Server,
+    ServiceMapping, Subscription,
 };
 use rustdds::{DomainParticipant, DomainParticipantBuilder};
 
-use super::msgs::{RosMessage, RosService};
+use super::msgs::{RosAction, RosMessage, RosService};
 use super::names::{NameError, NodeIdentity, TopicName};
+use super::qos;
 
 /// Largest `ROS_DOMAIN_ID` ROS 2 allows (the RTPS port mapping's limit).
 pub const MAX_DOMAIN_ID: u16 = 232;
@@ -272,6 +275,58 @@ pub fn create_client<S: RosService>(
         qos.clone(),
     )
     .map_err(|e| create_error(format!("service client {name} ({})", S::type_name()), e))
+}
+
+/// `ros2-client`'s action server of the action `A`.
+pub type ActionServerOf<A> =
+    ActionServer<<A as RosAction>::Goal, <A as RosAction>::Result, <A as RosAction>::Feedback>;
+
+/// `ros2-client`'s action client of the action `A`.
+pub type ActionClientOf<A> =
+    ActionClient<<A as RosAction>::Goal, <A as RosAction>::Result, <A as RosAction>::Feedback>;
+
+/// An action server of `A` on the absolute action name `name` (services
+/// `<name>/_action/{send_goal,cancel_goal,get_result}` in the "Enhanced" mapping, like
+/// [`create_server`]; topics `<name>/_action/{feedback,status}`), with rcl_action's default
+/// QoS: [`qos::SERVICES`] for the services, [`qos::RELIABLE`] for feedback,
+/// [`qos::ACTION_STATUS`] for the status.
+pub fn create_action_server<A: RosAction>(
+    node: &mut Node,
+    name: &TopicName,
+) -> Result<ActionServerOf<A>, ParticipantError> {
+    node.create_action_server::<A::Goal, A::Result, A::Feedback>(
+        ServiceMapping::Enhanced,
+        &name.to_ros2_client()?,
+        &A::action_type_name(),
+        ActionServerQosPolicies {
+            goal_service: qos::SERVICES,
+            result_service: qos::SERVICES,
+            cancel_service: qos::SERVICES,
+            feedback_publisher: qos::RELIABLE,
+            status_publisher: qos::ACTION_STATUS,
+        },
+    )
+    .map_err(|e| create_error(format!("action server {name} ({})", A::type_name()), e))
+}
+
+/// A client of the action `A` at `name`: [`create_action_server`]'s counterpart.
+pub fn create_action_client<A: RosAction>(
+    node: &mut Node,
+    name: &TopicName,
+) -> Result<ActionClientOf<A>, ParticipantError> {
+    node.create_action_client::<A::Goal, A::Result, A::Feedback>(
+        ServiceMapping::Enhanced,
+        &name.to_ros2_client()?,
+        &A::action_type_name(),
+        ActionClientQosPolicies {
+            goal_service: qos::SERVICES,
+            result_service: qos::SERVICES,
+            cancel_service: qos::SERVICES,
+            feedback_subscription: qos::RELIABLE,
+            status_subscription: qos::ACTION_STATUS,
+        },
+    )
+    .map_err(|e| create_error(format!("action client {name} ({})", A::type_name()), e))
 }
 
 #[cfg(test)]

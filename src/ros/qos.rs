@@ -13,8 +13,9 @@
 //! | [`TF_LISTENER`] | best effort | keep last 100 | the `/tf` subscription: matches reliable and best-effort broadcasters |
 //! | [`CLOCK`] | best effort | keep last 1 | `/clock` (rclcpp's clock QoS) |
 //! | [`SERVICES`] | reliable | keep last 10 | service requests and replies (`~/change_state`, …: rmw's services default) |
+//! | [`ACTION_STATUS`] | reliable, transient local | keep last 1 | an action's `_action/status` (rcl_action's status default); its services are [`SERVICES`], its feedback [`RELIABLE`] |
 //!
-//! All but [`TF_STATIC`] are volatile. Matching rules to keep in mind: a best-effort subscription matches
+//! All but [`TF_STATIC`] and [`ACTION_STATUS`] are volatile. Matching rules to keep in mind: a best-effort subscription matches
 //! a reliable publisher, not the other way round, so the sensor inputs are subscribed
 //! best-effort to accept any publisher; `goal_pose` is reliable as RViz publishes it.
 
@@ -48,6 +49,12 @@ pub const TF_LISTENER: QosProfile =
 /// Reliable, keep last 10: both topics of a service (rmw's `services_default`), and
 /// `~/transition_event`.
 pub const SERVICES: QosProfile = RELIABLE;
+
+/// Reliable, transient local, keep last 1: an action server's goal status array
+/// (`rcl_action_qos_profile_status_default`), so that a client joining late sees it.
+pub const ACTION_STATUS: QosProfile = QosProfile::publisher_default()
+    .durability(ros2_client::qos::Durability::TransientLocal)
+    .history(History::KeepLast { depth: 1 });
 
 /// Best effort, keep last 1: `/clock`.
 pub const CLOCK: QosProfile = QosProfile::subscription_default();

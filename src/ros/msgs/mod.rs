@@ -20,7 +20,9 @@
 //!
 //! Service types ([`RosService`]: `lifecycle_msgs/srv/*`) are a request and a response
 //! mirror under one `pkg/srv/Name`; rosbags has no services, so their `.srv` text is kept
-//! beside them and their CDR is checked as that of their (vector-checked) fields.
+//! beside them and their CDR is checked as that of their (vector-checked) fields. Action
+//! types ([`RosAction`]: `nav2_msgs/action/NavigateToPose`) are kept the same way: goal,
+//! result and feedback mirrors under one `pkg/action/Name`.
 //!
 //! The package modules are public so that paths read like ROS:
 //! `msgs::geometry_msgs::Twist`.
@@ -31,6 +33,7 @@ mod definitions;
 pub mod diagnostic_msgs;
 pub mod geometry_msgs;
 pub mod lifecycle_msgs;
+pub mod nav2_msgs;
 pub mod nav_msgs;
 pub mod people_msgs;
 pub mod rosgraph_msgs;
@@ -162,6 +165,34 @@ pub trait RosService: 'static {
     /// The DDS type of the reply topic, `pkg::srv::dds_::Name_Response_`.
     fn response_type_name() -> String {
         format!("{}::srv::dds_::{}_Response_", Self::PACKAGE, Self::NAME)
+    }
+}
+
+/// A ROS 2 action type (`pkg/action/Name`): its goal, result and feedback mirrors, field
+/// order as in the `.action` file. Used with `ros2_client`'s `create_action_server`, which
+/// wraps them in the `SendGoal`, `GetResult` and `FeedbackMessage` structures.
+pub trait RosAction: 'static {
+    /// ROS package, e.g. `"nav2_msgs"`.
+    const PACKAGE: &'static str;
+    /// Action name within the package, e.g. `"NavigateToPose"`.
+    const NAME: &'static str;
+    /// The `.action` text (goal, `---`, result, `---`, feedback), without comments.
+    const DEFINITION: &'static str;
+    /// The goal mirror.
+    type Goal: ros2_client::Message + Clone + Send + 'static;
+    /// The result mirror.
+    type Result: ros2_client::Message + Clone + Send + 'static;
+    /// The feedback mirror.
+    type Feedback: ros2_client::Message + Send + 'static;
+
+    /// Full ROS 2 type name, `pkg/action/Name`.
+    fn type_name() -> String {
+        format!("{}/action/{}", Self::PACKAGE, Self::NAME)
+    }
+
+    /// The type name in the form `ros2_client` actions want.
+    fn action_type_name() -> ros2_client::ActionTypeName {
+        ros2_client::ActionTypeName::new(Self::PACKAGE, Self::NAME)
     }
 }
 
