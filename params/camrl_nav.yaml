@@ -45,4 +45,7 @@
     # Managed node: false starts unconfigured (no cmd_vel until configure + activate, as
     # nav2_lifecycle_manager does it; set its bond_timeout: 0.0).
     autostart: true
+    # The nav2_msgs/NavigateToPose action server on navigate_to_pose; false (or a remap) when
+    # Nav2's bt_navigator serves the same name.
+    navigate_to_pose: true
     use_sim_time: false

@@ -15,7 +15,11 @@
 //! 3. [`NavNode::start`] (`node.rs`) subscribes (`subscriptions.rs`), converts every
 //!    message (`inputs.rs`) and hands it to the control thread (`control/`), which ticks
 //!    the navigator when the schedule says ([`TimerSchedule`] or [`Lockstep`],
-//!    `schedule.rs`) and publishes what `outputs.rs` builds.
+//!    `schedule.rs`) and publishes what `outputs.rs` builds;
+//! 4. beside the `goal_pose` subscription, the `navigate_to_pose` action server
+//!    (`navigate_action.rs`, parameter `navigate_to_pose`) hands its goals and cancels to
+//!    the control thread, which decides feedback and results (`control/action_goal.rs`) on
+//!    the same goal path.
 //!
 //! As a managed node ([`gate_for`], `lifecycle.rs`) the lifecycle gates step 3's
 //! `cmd_vel`: nothing until `activate` unless `autostart`, one zero on `deactivate` and
@@ -28,6 +32,7 @@ mod control;
 mod frames;
 mod inputs;
 mod lifecycle;
+mod navigate_action;
 mod node;
 mod outputs;
 mod param_updates;

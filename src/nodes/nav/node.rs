@@ -15,6 +15,7 @@
 //! | `cmd_vel` | `geometry_msgs/Twist`, or `TwistStamped` (`enable_stamped_cmd_vel`) | reliable, keep last 1 | out |
 //! | `~/markers` (`publish_markers`) | `visualization_msgs/MarkerArray` | reliable, keep last 10 | out |
 //! | `/diagnostics` | `diagnostic_msgs/DiagnosticArray` | reliable, keep last 10 | out |
+//! | `navigate_to_pose` (`navigate_to_pose: true`) | `nav2_msgs/action/NavigateToPose` | services reliable, status transient local | served |
 //! | `~/transition_event` and the lifecycle services | `lifecycle_msgs/*` | reliable, keep last 10 | out / served |
 //!
 //! How the node runs ([`NavNode::start`]):
@@ -42,16 +43,17 @@
 //! publish), `param_updates.rs` (`ros2 param set`) and `lifecycle.rs` (managed-node
 //! transitions).
 
-use std::sync::atomic::AtomicU64;
+use std::sync::atomic::{AtomicBool, AtomicU64};
 use std::sync::mpsc::{sync_channel, SyncSender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use ros2_client::{Context, Node, NodeOptions};
+use ros2_client::{AsyncActionServer, Context, Node, NodeOptions};
 use tokio::task::JoinHandle;
 
-use super::control::{CmdVelPublisher, Control, Event, Identity, Outputs};
+use super::control::{ActionLink, CmdVelPublisher, Control, Event, Identity, Outputs};
 use super::lifecycle::transition_callback;
+use super::navigate_action;
 use super::param_updates::parameter_action;
 use super::params::InputFormat;
 use super::setup::{build_policy, NavNodeError, NavNodeSetup};
@@ -63,14 +65,15 @@ use crate::ros::lifecycle::{LifecycleMachine, LifecycleServer};
 use crate::ros::msgs::camrl_msgs::TrackedHumanArray;
 use crate::ros::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::ros::msgs::geometry_msgs::{PoseStamped, Twist, TwistStamped};
+use crate::ros::msgs::nav2_msgs::NavigateToPose;
 use crate::ros::msgs::nav_msgs::Odometry;
 use crate::ros::msgs::people_msgs::People;
 use crate::ros::msgs::tf2_msgs::TFMessage;
 use crate::ros::msgs::visualization_msgs::MarkerArray;
 use crate::ros::rosout;
 use crate::ros::{
-    create_clock_subscription, create_publisher, create_subscription, follow_clock, new_node, qos,
-    RosClock,
+    create_action_server, create_clock_subscription, create_publisher, create_subscription,
+    follow_clock, new_node, qos, RosClock,
 };
 use crate::sim::RobotPolicy;
 
@@ -89,6 +92,9 @@ pub struct NavNode {
     events: Option<SyncSender<Event>>,
     control: Option<std::thread::JoinHandle<()>>,
     tasks: Vec<JoinHandle<()>>,
+    /// The `navigate_to_pose` server: it ends after the control thread, whose last act is
+    /// to abort the running goal, so that its result still goes out.
+    action_task: Option<JoinHandle<()>>,
     spinner: Option<JoinHandle<()>>,
     node: Option<Arc<Node>>,
     lifecycle: LifecycleServer,
@@ -211,6 +217,25 @@ impl NavNode {
         let sub = create_subscription::<TFMessage>(&mut node, &topics.tf_static, &qos::TF_STATIC)?;
         tasks.push(runtime.spawn(inputs.run(sub, Stream::Tf, tf_static_event)));
 
+        // `navigate_to_pose` (`navigate_action.rs`): its task feeds the control thread like a
+        // subscription and takes feedback and results back from it.
+        let (action, action_task) = if config.navigate_to_pose {
+            let server =
+                create_action_server::<NavigateToPose>(&mut node, &topics.navigate_to_pose)?;
+            let (updates, updates_rx) = tokio::sync::mpsc::unbounded_channel();
+            let enabled = Arc::new(AtomicBool::new(config.autostart));
+            let task = runtime.spawn(navigate_action::serve(
+                Arc::new(AsyncActionServer::new(server)),
+                tx.clone(),
+                updates_rx,
+                Arc::clone(&enabled),
+                epoch,
+            ));
+            (Some(ActionLink { updates, enabled }), Some(task))
+        } else {
+            (None, None)
+        };
+
         // The managed-node interface (`lifecycle.rs`); `autostart`: active from the start.
         let machine = if config.autostart {
             LifecycleMachine::active()
@@ -240,6 +265,7 @@ impl NavNode {
             cmd_vel_topic: topics.cmd_vel.as_str().to_string(),
             markers,
             diagnostics,
+            action,
         };
         let identity = Identity {
             status_name: format!("{}: navigation", setup.identity.name()),
@@ -250,7 +276,7 @@ impl NavNode {
             .name("camrl_nav control".into())
             .spawn(move || control.run(rx))?;
         log::info!(
-            "camrl_nav {} started ({}): {} {} + {} + {} -> {}, markers {}, diagnostics {}{}",
+            "camrl_nav {} started ({}): {} {} + {} + {}{} -> {}, markers {}, diagnostics {}{}",
             setup.identity.fully_qualified_name(),
             if setup.config.autostart {
                 "active: autostart"
@@ -261,6 +287,11 @@ impl NavNode {
             topics.humans,
             topics.odom,
             topics.goal_pose,
+            if setup.config.navigate_to_pose {
+                format!(" + action {}", topics.navigate_to_pose)
+            } else {
+                String::new()
+            },
             topics.cmd_vel,
             topics.markers,
             topics.diagnostics,
@@ -275,6 +306,7 @@ impl NavNode {
             events: Some(tx),
             control: Some(control),
             tasks,
+            action_task,
             spinner: Some(spinner),
             node: Some(node),
             lifecycle,
@@ -315,6 +347,12 @@ impl NavNode {
                 log::error!("camrl_nav control thread ended abnormally");
             }
         }
+        if let Some(mut task) = self.action_task.take() {
+            let limit = navigate_action::SHUTDOWN_RESULTS + Duration::from_millis(500);
+            if tokio::time::timeout(limit, &mut task).await.is_err() {
+                task.abort();
+            }
+        }
         // The control thread sent its final zero `cmd_vel`; a reliable writer can repeat a
         // lost sample only while it exists.
         tokio::time::sleep(FINAL_ZERO_LINGER).await;
@@ -334,7 +372,7 @@ impl NavNode {
 impl Drop for NavNode {
     fn drop(&mut self) {
         rosout::detach(&self.setup.identity.fully_qualified_name());
-        for task in &self.tasks {
+        for task in self.tasks.iter().chain(&self.action_task) {
             task.abort();
         }
         if let Some(tx) = self.events.take() {

@@ -77,7 +77,7 @@ use ParamSpec as P;
 const D: NavConfig = NavConfig::DEFAULT;
 
 #[rustfmt::skip]
-const ROWS: [NavParam; 26] = [
+const ROWS: [NavParam; 27] = [
     parsed(P::string("policy", "learned",
         "`learned`: the value network of `model_path` in a one-step lookahead; `orca`: RVO2's ORCA (no model; tests, baselines).")),
     parsed(P::string("model_path", "models/cam_rl.safetensors",
@@ -148,6 +148,9 @@ const ROWS: [NavParam; 26] = [
     to(P::bool("autostart", true,
         "Start `active` (commands at once), as before the lifecycle. `false`: a managed node that starts `unconfigured` and publishes no `cmd_vel` until `configure` and `activate` (`~/change_state`, nav2_lifecycle_manager)."),
         Apply::Bool(|c, v| c.autostart = v)),
+    to(P::bool("navigate_to_pose", true,
+        "Serve the `navigate_to_pose` action (nav2_msgs/NavigateToPose: feedback, result, cancel) beside the `goal_pose` topic; both set the one goal. `false` where Nav2's bt_navigator serves that name in the same namespace (or remap one of the two)."),
+        Apply::Bool(|c, v| c.navigate_to_pose = v)),
     to(USE_SIM_TIME, Apply::Bool(|c, v| c.use_sim_time = v)),
 ];
 
@@ -214,6 +217,8 @@ pub struct NavNodeConfig {
     pub diagnostics_period: f64,
     /// `autostart`: start active instead of unconfigured.
     pub autostart: bool,
+    /// `navigate_to_pose`: serve the `NavigateToPose` action.
+    pub navigate_to_pose: bool,
     /// `use_sim_time`.
     pub use_sim_time: bool,
 }
@@ -356,6 +361,7 @@ impl TryFrom<&ParamSet> for NavNodeConfig {
             publish_markers: false,
             diagnostics_period: 0.0,
             autostart: false,
+            navigate_to_pose: false,
             use_sim_time: false,
         };
         for row in NAV_TABLE {
@@ -425,6 +431,7 @@ mod tests {
             cfg.autostart,
             "the node drives at once by default, as before the lifecycle"
         );
+        assert!(cfg.navigate_to_pose, "the action server is on by default");
         assert_eq!(
             (cfg.odom_frame.as_str(), cfg.base_frame.as_str()),
             ("odom", "base_link")

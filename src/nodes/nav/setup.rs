@@ -94,6 +94,8 @@ pub struct NavTopics {
     pub odom: TopicName,
     /// `goal_pose`.
     pub goal_pose: TopicName,
+    /// `navigate_to_pose` (the action's name; its topics and services lie below it).
+    pub navigate_to_pose: TopicName,
     /// `/clock`.
     pub clock: TopicName,
     /// `cmd_vel`.
@@ -117,6 +119,7 @@ impl NavTopics {
             humans: names.resolve(format.topic())?,
             odom: names.resolve("odom")?,
             goal_pose: names.resolve("goal_pose")?,
+            navigate_to_pose: names.resolve("navigate_to_pose")?,
             clock: names.resolve(CLOCK_TOPIC)?,
             cmd_vel: names.resolve("cmd_vel")?,
             markers: names.resolve("~/markers")?,
@@ -265,6 +268,7 @@ mod tests {
         assert_eq!(t.humans.as_str(), "/robot1/humans");
         assert_eq!(t.odom.as_str(), "/robot1/odom");
         assert_eq!(t.goal_pose.as_str(), "/robot1/goal_pose");
+        assert_eq!(t.navigate_to_pose.as_str(), "/robot1/navigate_to_pose");
         assert_eq!(t.markers.as_str(), "/robot1/camrl_nav/markers");
         assert_eq!(t.diagnostics.as_str(), "/diagnostics");
         assert_eq!(setup.identity.fully_qualified_name(), "/robot1/camrl_nav");

@@ -1,12 +1,13 @@
 //! How the control thread takes an [`Event`]: inputs into the navigator (humans transformed
 //! into odom through the TF buffer, a goal in another frame kept and re-transformed at every
-//! decision), rejections as invalid inputs, and in lockstep the pair that triggers a
-//! decision.
+//! decision; the topic's and the action's goals through one [`Control::take_goal`]),
+//! rejections as invalid inputs, and in lockstep the pair that triggers a decision.
 //!
 //! Apart from the loop (`mod.rs`) because this is where messages meet state: everything that
 //! can be wrong with an input is counted and logged (throttled) here, never panicked on.
 
 use super::super::frames::{goal_to_odom, humans_to_odom, FramedGoal};
+use super::super::navigate_action::GoalEnd;
 use super::super::schedule::{pair_time, PairInput};
 use super::{nan_odom, slot, Control, Event};
 use crate::nav::{GoalInput, HumansInput, InputKind, NavTime, TrackDrops};
@@ -62,25 +63,18 @@ impl Control {
                 frame,
                 received,
             } => {
-                self.rejections[slot(InputKind::Goal)] = None;
-                if self.is_odom_frame(&frame) {
-                    self.framed_goal = None;
-                    if let Err(e) = self.nav.set_goal(input, received) {
-                        self.count_invalid("invalid_goal", &e.to_string());
-                    }
-                } else {
-                    // Transformed at the next decision, and at every one after it.
-                    let goal = FramedGoal {
-                        goal: input,
-                        frame,
-                        received,
-                    };
-                    self.framed_goal = Some((goal, false));
-                }
-                if let Some(stamp_ns) = self.lockstep.release() {
-                    self.tick_pair(stamp_ns);
-                }
+                // A goal on the topic replaces one of the action (Nav2's bt_navigator turns
+                // `goal_pose` into a NavigateToPose goal that preempts the running one).
+                self.end_action_goal(GoalEnd::Aborted("replaced by a goal on goal_pose".into()));
+                let _ = self.take_goal(input, frame, received);
             }
+            Event::ActionGoal {
+                id,
+                input,
+                frame,
+                received,
+            } => self.start_action_goal(id, input, frame, received),
+            Event::ActionCancel { id } => self.cancel_action_goal(id),
             Event::Transforms {
                 transforms,
                 is_static,
@@ -109,6 +103,40 @@ impl Control {
         true
     }
 
+    /// Makes `input` (its position in `frame`) the goal, received at steady time `received`:
+    /// the one goal path of `goal_pose` and the action. A goal in odom goes to the navigator
+    /// at once, one in another frame is transformed at every decision (`refresh_goal`). `Err`
+    /// (logged and counted) for an invalid goal, which stops the robot.
+    pub(super) fn take_goal(
+        &mut self,
+        input: GoalInput,
+        frame: String,
+        received: f64,
+    ) -> Result<(), String> {
+        self.rejections[slot(InputKind::Goal)] = None;
+        let taken = if self.is_odom_frame(&frame) {
+            self.framed_goal = None;
+            self.nav.set_goal(input, received).map_err(|e| {
+                let e = e.to_string();
+                self.count_invalid("invalid_goal", &e);
+                e
+            })
+        } else {
+            // Transformed at the next decision, and at every one after it.
+            let goal = FramedGoal {
+                goal: input,
+                frame,
+                received,
+            };
+            self.framed_goal = Some((goal, false));
+            Ok(())
+        };
+        if let Some(stamp_ns) = self.lockstep.release() {
+            self.tick_pair(stamp_ns);
+        }
+        taken
+    }
+
     /// Counts the tracks the navigator dropped from one humans message; invalid ones are
     /// logged (throttled), the thresholds' drops are the configuration's and are not.
     fn count_drops(&mut self, drops: &TrackDrops) {
@@ -128,7 +156,7 @@ impl Control {
         }
     }
 
-    fn count_invalid(&mut self, key: &'static str, what: &str) {
+    pub(super) fn count_invalid(&mut self, key: &'static str, what: &str) {
         self.counters.rejected += 1;
         if let Some(suppressed) = self.throttle.allow(key) {
             log::warn!("camrl_nav: {what} (stopping; {suppressed} similar suppressed)");

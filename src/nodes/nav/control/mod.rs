@@ -34,8 +34,9 @@
 //!
 //! Files: `events.rs` (the channel's [`Event`]), `apply.rs` (step 2), this file (the loop,
 //! step 3, the lifecycle gate), `publish.rs` (`cmd_vel`, markers), `status.rs`
-//! (`/diagnostics`).
+//! (`/diagnostics`), `action_goal.rs` (the `navigate_to_pose` goal: feedback and result).
 
+mod action_goal;
 mod apply;
 mod events;
 mod publish;
@@ -48,12 +49,14 @@ use std::time::{Duration, Instant};
 
 use super::frames::FramedGoal;
 use super::lifecycle::Gate;
+use super::navigate_action::GoalEnd;
 use super::params::NavNodeConfig;
 use super::schedule::{Lockstep, TimerSchedule};
 use super::throttle::{LogThrottle, LOG_PERIOD};
 use crate::nav::{Command, HumanTrack, InputKind, NavTime, Navigator, OdomInput, TickAction};
 use crate::ros::{RosClock, TfBuffer};
 
+pub(super) use action_goal::ActionLink;
 pub(super) use events::Event;
 pub(super) use publish::{CmdVelPublisher, Outputs};
 use status::Counters;
@@ -94,6 +97,8 @@ pub(super) struct Control {
     /// Whether commands are published: the lifecycle is `active` (from `autostart`, then
     /// [`Event::Lifecycle`]). The navigator decides either way.
     commands_enabled: bool,
+    /// The running `navigate_to_pose` goal (`action_goal.rs`).
+    action_goal: Option<action_goal::ActionGoal>,
 }
 
 fn slot(kind: InputKind) -> usize {
@@ -150,6 +155,7 @@ impl Control {
             throttle: LogThrottle::new(LOG_PERIOD),
             cmd_vel_matched: None,
             commands_enabled,
+            action_goal: None,
         }
     }
 
@@ -171,6 +177,7 @@ impl Control {
         } else {
             self.run_timer(&events);
         }
+        self.end_action_goal(GoalEnd::Aborted("camrl_nav is shutting down".into()));
         // Repeated: a zero twice is harmless, and ros2-client cannot wait for the reader's
         // acknowledgment (a sample lost now would never be resent once the writer is gone).
         for k in 0..FINAL_ZERO_REPEATS {
@@ -253,6 +260,12 @@ impl Control {
             self.nav.mark_stopped();
         }
         self.commands_enabled = gate.commands;
+        self.share_enabled();
+        if !gate.commands {
+            self.end_action_goal(GoalEnd::Aborted(
+                "camrl_nav was deactivated or shut down (lifecycle)".into(),
+            ));
+        }
         if gate.zero {
             let stamp = self.clock.now().as_secs_f64();
             self.publish_cmd(&Command::zero(stamp));
@@ -311,5 +324,6 @@ impl Control {
             self.publish_markers(&out, now);
         }
         self.maybe_report(&out, now, latency_ms);
+        self.after_tick_action(now);
     }
 }

@@ -11,7 +11,7 @@ use ros2_client::{Node, Publisher};
 use super::super::outputs::{
     markers_msg, twist_from_command, twist_stamped_from_command, MarkerScene,
 };
-use super::Control;
+use super::{ActionLink, Control};
 use crate::nav::{Command, NavTime, TickOutput};
 use crate::ros::msgs::diagnostic_msgs::DiagnosticArray;
 use crate::ros::msgs::geometry_msgs::{Twist, TwistStamped};
@@ -35,6 +35,8 @@ pub(in crate::nodes::nav) struct Outputs {
     pub cmd_vel_topic: String,
     pub markers: Publisher<MarkerArray>,
     pub diagnostics: Publisher<DiagnosticArray>,
+    /// The `navigate_to_pose` server task (`None`: `navigate_to_pose: false`).
+    pub action: Option<ActionLink>,
 }
 
 impl Control {
