@@ -1,8 +1,9 @@
 //! The `camrl_nav` node over loopback DDS: in-process nodes fed by a test participant
 //! (watchdog, goal, invalid input, stamped output, a model file, `people` input, names), the
 //! `camrl_nav` binary as a subprocess (`--ros-args`, parameter files, remapping, namespaces,
-//! error exits, SIGTERM), the managed-node lifecycle (`lifecycle.rs`, domain 120), and the
-//! parameter docs. Domain ids 100–120, one per test; every
+//! error exits, SIGTERM), the managed-node lifecycle (`lifecycle.rs`, domain 120), the
+//! `navigate_to_pose` action (`navigate_action.rs`, domain 121), and the parameter docs.
+//! Domain ids 100–121, one per test; every
 //! wait is bounded (≤ 10 s). Run inside a loopback-only network namespace (DESIGN §8).
 //!
 //! `policy: orca` keeps these tests independent of a trained model; one test writes a tiny
@@ -12,6 +13,7 @@ mod binary;
 mod faults;
 mod harness;
 mod lifecycle;
+mod navigate_action;
 
 use std::time::{Duration, Instant};
 
