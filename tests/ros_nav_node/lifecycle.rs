@@ -15,15 +15,15 @@ use ros2_client::Client;
 
 use super::harness::{b, count_nonzero, fast, is_zero, Collected, Feeder, Rig, Scene, WAIT};
 
-type ClientOf<S> = Client<<S as RosService>::Request, <S as RosService>::Response>;
+pub(super) type ClientOf<S> = Client<<S as RosService>::Request, <S as RosService>::Response>;
 
-fn client<S: RosService>(rig: &mut Rig, name: &str) -> ClientOf<S> {
+pub(super) fn client<S: RosService>(rig: &mut Rig, name: &str) -> ClientOf<S> {
     let name = TopicName::new(&format!("/camrl_nav/{name}")).expect("name");
     create_client::<S>(rig.peer.node(), &name, &qos::SERVICES).expect("client")
 }
 
 /// One call, answered within `WAIT`.
-async fn call<S: RosService>(client: &ClientOf<S>, request: S::Request) -> S::Response {
+pub(super) async fn call<S: RosService>(client: &ClientOf<S>, request: S::Request) -> S::Response {
     match tokio::time::timeout(WAIT, client.async_call_service(request)).await {
         Ok(Ok(response)) => response,
         Ok(Err(e)) => panic!("{}: call failed: {e:?}", S::NAME),
@@ -34,7 +34,11 @@ async fn call<S: RosService>(client: &ClientOf<S>, request: S::Request) -> S::Re
 /// Waits (until `end`) for `client`'s request and reply topics to match the node's.
 /// `wait_for_service` is retried in short slices: concurrent waits of one node share its
 /// status events, and a wait created after the match returns at once.
-async fn matched<S: RosService>(client: &ClientOf<S>, node: &ros2_client::Node, end: Instant) {
+pub(super) async fn matched<S: RosService>(
+    client: &ClientOf<S>,
+    node: &ros2_client::Node,
+    end: Instant,
+) {
     while Instant::now() < end {
         let slice = Duration::from_millis(200);
         if tokio::time::timeout(slice, client.wait_for_service(node))
@@ -47,7 +51,7 @@ async fn matched<S: RosService>(client: &ClientOf<S>, node: &ros2_client::Node, 
     panic!("{}: the service did not match within {WAIT:?}", S::NAME);
 }
 
-fn transition(id: u8, label: &str) -> ChangeStateRequest {
+pub(super) fn transition(id: u8, label: &str) -> ChangeStateRequest {
     ChangeStateRequest {
         transition: Transition {
             id,

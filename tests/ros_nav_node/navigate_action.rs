@@ -3,7 +3,9 @@
 //! would: a goal accepted, feedback with a shrinking `distance_remaining`, commands toward
 //! the goal; cancel (Canceled, then a zero `cmd_vel`); a second goal that succeeds when the
 //! odometry reaches it; a third replaced by a `goal_pose` message (Aborted); a goal in an
-//! unknown frame (Aborted with the reason). Domain 121; every wait bounded by `WAIT`.
+//! unknown frame (Aborted with the reason); with the lifecycle, a goal rejected while
+//! unconfigured and one aborted by `deactivate`. Domains 121 and 122; every wait bounded by
+//! `WAIT`.
 
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -279,6 +281,80 @@ async fn navigate_to_pose_gives_feedback_cancels_succeeds_and_aborts() {
     assert!(res.error_msg.contains("invalid goal"), "{res:?}");
 
     assert!(rig.nav.is_running());
+    drop(feeder);
+    drop(client);
+    rig.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn navigate_to_pose_is_rejected_while_inactive_and_aborted_by_deactivate() {
+    use super::harness::b;
+    use super::lifecycle::{
+        call, client as service_client, matched as service_matched, transition,
+    };
+    use camrl::ros::msgs::lifecycle_msgs::{ChangeState, Transition};
+    const DOMAIN: u16 = 122;
+    let mut overrides = fast_one_shot_goal();
+    overrides.push(("autostart", b(false)));
+    let mut rig = Rig::start(DOMAIN, &overrides);
+    let cmds = rig.cmd_vel();
+    let change = service_client::<ChangeState>(&mut rig, "change_state");
+    let name = TopicName::new("/navigate_to_pose").expect("name");
+    let client = Arc::new(
+        create_action_client::<NavigateToPose>(rig.peer.node(), &name).expect("action client"),
+    );
+    let feeder = Feeder::start(&mut rig.peer, "", scene((0.0, 0.0), false));
+    rig.peer.spin();
+    matched(&client, rig.peer.node_ref()).await;
+    service_matched::<ChangeState>(&change, rig.peer.node_ref(), Instant::now() + WAIT).await;
+    let now = || camrl::ros::msgs::builtin_interfaces::Time::now_system();
+
+    // Unconfigured: the goal is rejected.
+    let request = NavigateToPoseGoal {
+        pose: goal(now(), (0.0, 6.0)),
+        behavior_tree: String::new(),
+    };
+    let (_, response) = tokio::time::timeout(WAIT, client.async_send_goal(request))
+        .await
+        .expect("send_goal answered within WAIT")
+        .expect("send_goal");
+    assert!(!response.accepted, "a goal accepted while unconfigured");
+
+    // Configure + activate: accepted, commands.
+    for t in [
+        Transition::TRANSITION_CONFIGURE,
+        Transition::TRANSITION_ACTIVATE,
+    ] {
+        assert!(
+            call::<ChangeState>(&change, transition(t, ""))
+                .await
+                .success
+        );
+    }
+    // The activation reaches the control thread (and the server's gate) after its reply.
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let t0 = Instant::now();
+    let (_, result) = send(&client, goal(now(), (0.0, 6.0))).await;
+    assert!(
+        cmds.wait_since(t0, |c| count_nonzero(c) >= 2).await,
+        "no commands for the action goal once active"
+    );
+
+    // Deactivate: aborted with the reason, and one zero.
+    let off = Instant::now();
+    assert!(
+        call::<ChangeState>(&change, transition(Transition::TRANSITION_DEACTIVATE, ""))
+            .await
+            .success
+    );
+    let (status, res) = result_of(result).await;
+    assert_eq!(status, GoalStatusEnum::Aborted, "{res:?}");
+    assert!(res.error_msg.contains("deactivated"), "{res:?}");
+    assert!(
+        cmds.wait_since(off, |c| c.iter().any(|(_, t)| is_zero(t)))
+            .await,
+        "no zero on deactivate"
+    );
     drop(feeder);
     drop(client);
     rig.stop().await;
