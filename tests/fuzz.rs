@@ -38,6 +38,7 @@ fn env_f64(name: &str, default: f64) -> f64 {
 
 fn budget() -> Budget {
     Budget {
+        min_mutants: env_f64("CAMRL_FUZZ_MIN_MUTANTS", 50.0) as u64,
         max_execs: env_f64("CAMRL_FUZZ_EXECS", 100_000.0) as u64,
         max_time: Duration::from_secs_f64(env_f64("CAMRL_FUZZ_SECONDS", 1.5)),
         seed: env_f64("CAMRL_FUZZ_SEED", 1.0) as u64,

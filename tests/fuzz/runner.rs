@@ -41,6 +41,9 @@ pub struct Target {
 /// How much fuzzing one call of [`fuzz`] does.
 #[derive(Debug, Clone, Copy)]
 pub struct Budget {
+    /// Mutants run whatever the clock says, so that a loaded machine (the other tests of
+    /// the binary run beside this one) still exercises the target.
+    pub min_mutants: u64,
     pub max_execs: u64,
     pub max_time: Duration,
     pub seed: u64,
@@ -164,8 +167,12 @@ pub fn fuzz(target: &Target, corpus: &[Vec<u8>], budget: Budget) -> Stats {
     for seed in corpus {
         tally(seed, &mut stats);
     }
-    while !corpus.is_empty() && stats.execs < budget.max_execs && start.elapsed() < budget.max_time
+    let mut mutants = 0u64;
+    while !corpus.is_empty()
+        && (mutants < budget.min_mutants
+            || (stats.execs < budget.max_execs && start.elapsed() < budget.max_time))
     {
+        mutants += 1;
         let parent = &corpus[rng.below(corpus.len())];
         let input = mutate(&mut rng, parent, corpus, target.dictionary);
         tally(&input, &mut stats);
