@@ -1,18 +1,24 @@
-//! Layer `bag`: the rosbag2 (Jazzy, MCAP storage) file format — writing, reading, and
-//! decoding messages by schema name (DESIGN §1, §7).
+//! Layer `bag`: the rosbag2 (Jazzy) file format — writing MCAP bags, reading MCAP and
+//! sqlite3 bags (rosbag2 zstd compression per file or per message included), and decoding
+//! messages by schema name (DESIGN §1, §7).
 //!
-//! Owns: the bag directory format (`<name>_0.mcap` + `metadata.yaml`, [`BagMetadata`]), the
-//! MCAP writer and reader, and decoding by schema name ([`BagMessage`]). Does not own: message
-//! mirrors and CDR ([`crate::ros::msgs`]), or what an application records or replays: the
-//! simulator's episode recording and the live recorder are in [`crate::nodes::crowd_sim`],
-//! the replay through the navigator in [`crate::nodes::nav`].
+//! Owns: the bag directory format (`<name>_0.mcap` or `.db3` + `metadata.yaml`,
+//! [`BagMetadata`]), the MCAP writer, the reader of both storage plugins, and decoding by
+//! schema name ([`BagMessage`]). Does not own: message mirrors and CDR
+//! ([`crate::ros::msgs`]), or what an application records or replays: the simulator's
+//! episode recording and the live recorder are in [`crate::nodes::crowd_sim`], the replay
+//! through the navigator in [`crate::nodes::nav`].
 //!
 //! Data flow:
-//! 1. [`BagWriter`] creates a bag directory, takes topics ([`BagWriter::add_topic`]: type
-//!    name, definition and offered QoS from the mirror) and messages stamped with log times,
-//!    and writes `metadata.yaml` on [`BagWriter::finish`];
-//! 2. [`BagReader`] opens a bag (ours or one from `ros2 bag record`), checks every record,
-//!    and hands out messages in log-time order ([`MessageView`]), decoded on demand.
+//! 1. [`BagWriter`] creates a bag directory (MCAP storage only), takes topics
+//!    ([`BagWriter::add_topic`]: type name, definition and offered QoS from the mirror) and
+//!    messages stamped with log times, and writes `metadata.yaml` on [`BagWriter::finish`];
+//! 2. [`BagReader`] opens a bag (ours, or one from `ros2 bag record` on a robot): `layout.rs`
+//!    finds the storage files and how they are stored, `decompress.rs` undoes rosbag2's
+//!    zstd compression, `scan.rs` walks an MCAP file and `sqlite.rs` queries a `.db3` file,
+//!    both into one list of topics and messages; it hands out messages in log-time order
+//!    ([`MessageView`]), decoded on demand. Storage plugins, compression formats or modes
+//!    and sqlite3 layouts it does not know are [`BagError::Unsupported`], naming them.
 //!
 //! ```
 //! use camrl::bag::{BagReader, BagWriter, WriterOptions};
@@ -38,9 +44,12 @@
 //! ```
 
 mod decode;
+mod decompress;
+mod layout;
 mod metadata;
 mod reader;
 mod scan;
+mod sqlite;
 mod writer;
 
 use std::fmt;
@@ -59,14 +68,20 @@ pub use writer::{BagWriter, ChunkCompression, TopicHandle, WriterOptions};
 pub struct MessageLocation {
     /// The storage file.
     pub file: PathBuf,
-    /// Byte offset of the message record, or of the chunk that holds it.
+    /// Byte offset of the message record, or of the chunk that holds it (MCAP; 0 in sqlite3
+    /// storage). In a file-compressed bag, the offset in the decompressed file.
     pub offset: u64,
     /// Index of the record inside its chunk, when chunked.
     pub chunk_record: Option<usize>,
+    /// The row id in the `messages` table (sqlite3 storage), which has no byte offsets.
+    pub row: Option<i64>,
 }
 
 impl fmt::Display for MessageLocation {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(row) = self.row {
+            return write!(f, "{} row {row} of table messages", self.file.display());
+        }
         write!(f, "{} byte {}", self.file.display(), self.offset)?;
         if let Some(i) = self.chunk_record {
             write!(f, " (record {i} of the chunk)")?;
@@ -186,7 +201,27 @@ pub enum BagError {
         /// The parser's message.
         reason: String,
     },
-    /// A bag feature camrl does not read (sqlite3 storage, rosbag2 file compression…).
+    /// A sqlite3 storage file cannot be read (not a database, malformed, a value of the wrong
+    /// type…).
+    #[error("{}: cannot read sqlite3 storage: {reason}", path.display())]
+    Sqlite {
+        /// The file.
+        path: PathBuf,
+        /// What failed (the query and SQLite's message).
+        reason: String,
+    },
+    /// A zstd-compressed storage file or message does not decompress.
+    #[error("{}: cannot decompress ({what}): {reason}", path.display())]
+    Decompress {
+        /// The file.
+        path: PathBuf,
+        /// What was decompressed (the file, or a message and its location).
+        what: String,
+        /// The decoder's message.
+        reason: String,
+    },
+    /// A bag feature camrl does not read (another storage plugin, compression format or mode,
+    /// an unknown sqlite3 table layout…).
     #[error("{}: unsupported {what}", path.display())]
     Unsupported {
         /// The file.

@@ -1,31 +1,43 @@
-//! [`BagReader`]: reads rosbag2 MCAP bags (camrl's and `ros2 bag record`'s) and hands out
-//! their messages in log-time order, decoded into the typed mirrors by schema name.
+//! [`BagReader`]: reads rosbag2 bags (camrl's and `ros2 bag record`'s; MCAP or sqlite3
+//! storage, optionally zstd-compressed by rosbag2) and hands out their messages in log-time
+//! order, decoded into the typed mirrors by schema name.
 //!
 //! How a bag is opened ([`BagReader::open_with`]):
-//! 1. a directory with `metadata.yaml` → its `relative_file_paths` (storage `mcap`, no
-//!    rosbag2-level compression); a directory without → every `*.mcap` in it, by name; a
-//!    file → that file;
-//! 2. each file is walked record by record from its start (the summary section is not
-//!    needed, so bags without one still read): every record's bounds are checked against the
-//!    file length before it is parsed (a truncated file is a [`BagError::Truncated`] naming
-//!    the offset), chunks are decompressed and CRC-checked by the `mcap` crate, schemas and
-//!    channels are linked, messages stored with their location;
-//! 3. the messages of all files are sorted by log time (stable: equal times keep file order).
+//! 1. the storage files and how each is stored (`layout.rs`): a directory with
+//!    `metadata.yaml` → its `relative_file_paths`, storage plugin and compression; without
+//!    → every `*.mcap` / `*.db3` (`.zstd`: file-compressed) in it, by name; a file → that
+//!    file; another plugin, compression format or mode is [`BagError::Unsupported`];
+//! 2. a file-compressed file is decompressed first (`decompress.rs`: bounded, streamed; an
+//!    MCAP file into memory, a sqlite3 file into a temporary file);
+//! 3. an MCAP file is walked record by record from its start (`scan.rs`; the summary section
+//!    is not needed, so bags without one still read): every record's bounds are checked
+//!    against the file length before it is parsed (a truncated file is a
+//!    [`BagError::Truncated`] naming the offset), chunks are decompressed and CRC-checked by
+//!    the `mcap` crate, schemas and channels are linked, messages stored with their location;
+//!    a sqlite3 file is read by two queries (`sqlite.rs`: layout checked, topics, messages
+//!    in timestamp order), messages located by row id; per-message zstd data is
+//!    decompressed as it is read;
+//! 4. the messages of all files are sorted by log time (stable: equal times keep file order).
 //!
 //! Robustness: nothing in a corrupt file can panic the caller. Bounds are checked first, an
-//! implausible chunk size is rejected before anything is allocated for it, and a panic
-//! inside the third-party parser is caught and reported as [`BagError::Corrupt`].
+//! implausible chunk size or decompressed size is rejected before anything is allocated for
+//! it, SQLite checks its own file format, and a panic inside a third-party parser is caught
+//! and reported as [`BagError::Corrupt`].
 //!
-//! Performance note: files are read whole into memory and messages kept decoded-lazily as
-//! bytes (about twice the file size); fine for the minutes-long bags of this project.
+//! Performance note: every message is kept in memory as bytes, decoded lazily ([`MessageView`]
+//! borrows the reader); MCAP files are also read whole while walked (about twice the file
+//! size), sqlite3 files are streamed row by row. Fine for the minutes-long bags of this
+//! project; streaming MCAP would need a seekable walk (chunk by chunk from the file, or the
+//! summary's chunk indexes) and an owning message iterator instead of views into the reader.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::decode::BagMessage;
-use super::metadata::{BagMetadata, METADATA_FILE};
+use super::layout::{bag_files, Compression, Storage, StorageFile};
+use super::metadata::BagMetadata;
 use super::scan::{ChannelInfo, Scan, StoredMessage};
-use super::{BagError, MessageLocation};
+use super::{decompress, sqlite, BagError, MessageLocation};
 use crate::ros::{from_cdr, RosMessage};
 
 /// How strictly a bag is read.
@@ -132,6 +144,7 @@ impl<'a> MessageView<'a> {
                 .unwrap_or_default(),
             offset: self.msg.offset,
             chunk_record: self.msg.chunk_record,
+            row: self.msg.row,
         }
     }
 
@@ -194,12 +207,8 @@ impl BagReader {
         let (metadata, files) = bag_files(&path)?;
         let mut scan = Scan::default();
         for (index, file) in files.iter().enumerate() {
-            let data = std::fs::read(file).map_err(|source| BagError::Io {
-                path: file.clone(),
-                source,
-            })?;
             let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                scan.file(file, index, &data)
+                read_file(&mut scan, file, index)
             }))
             .unwrap_or_else(|panic| {
                 let reason = panic
@@ -208,9 +217,9 @@ impl BagReader {
                     .or_else(|| panic.downcast_ref::<String>().cloned())
                     .unwrap_or_else(|| "unknown".into());
                 Err(BagError::Corrupt {
-                    path: file.clone(),
+                    path: file.path.clone(),
                     offset: 0,
-                    reason: format!("the MCAP parser panicked: {reason}"),
+                    reason: format!("the {:?} reader panicked: {reason}", file.storage),
                 })
             });
             match result {
@@ -229,7 +238,7 @@ impl BagReader {
         Ok(BagReader {
             path,
             metadata,
-            files,
+            files: files.into_iter().map(|f| f.path).collect(),
             channels: scan.channels,
             messages: scan.messages,
             truncations: scan.truncations,
@@ -327,58 +336,45 @@ fn meta(c: &ChannelInfo, key: &str) -> String {
     c.metadata.get(key).cloned().unwrap_or_default()
 }
 
-/// The metadata and storage files of `path` (module docs, stage 1).
-fn bag_files(path: &Path) -> Result<(Option<BagMetadata>, Vec<PathBuf>), BagError> {
-    let io = |source| BagError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    if !path.is_dir() {
-        std::fs::metadata(path).map_err(io)?;
-        return Ok((None, vec![path.to_path_buf()]));
-    }
-    let meta_path = path.join(METADATA_FILE);
-    if meta_path.exists() {
-        let text = std::fs::read_to_string(&meta_path).map_err(|source| BagError::Io {
-            path: meta_path.clone(),
-            source,
-        })?;
-        let meta = BagMetadata::from_yaml(&text).map_err(|reason| BagError::Metadata {
-            path: meta_path.clone(),
-            reason,
-        })?;
-        if meta.storage_identifier != "mcap" {
-            return Err(BagError::Unsupported {
-                path: meta_path,
-                what: format!("storage `{}` (only mcap)", meta.storage_identifier),
-            });
+/// Reads one storage file into the scan (module docs, stages 2 and 3).
+fn read_file(scan: &mut Scan, file: &StorageFile, index: usize) -> Result<(), BagError> {
+    let path = &file.path;
+    match (file.storage, file.compression) {
+        (Storage::Sqlite3, Compression::File) => {
+            let temp = decompress::file_to_temp(path)?;
+            sqlite::read(scan, temp.path(), path, index, false)
         }
-        let mode = meta.compression_mode.to_ascii_lowercase();
-        if !(mode.is_empty() || mode == "none") {
-            return Err(BagError::Unsupported {
-                path: meta_path,
-                what: format!("rosbag2 compression mode `{mode}`"),
-            });
+        (Storage::Sqlite3, c) => sqlite::read(scan, path, path, index, c == Compression::Message),
+        (Storage::Mcap, c) => {
+            let data = if c == Compression::File {
+                decompress::file_to_memory(path)?
+            } else {
+                std::fs::read(path).map_err(|source| BagError::Io {
+                    path: path.clone(),
+                    source,
+                })?
+            };
+            let first = scan.messages.len();
+            // A truncated file (kept with `allow_truncated`) still has its messages decompressed.
+            let result = scan.file(path, index, &data);
+            if c == Compression::Message {
+                for m in scan.messages.iter_mut().skip(first) {
+                    m.data = decompress::message(&m.data).map_err(|reason| {
+                        let at = MessageLocation {
+                            file: path.clone(),
+                            offset: m.offset,
+                            chunk_record: m.chunk_record,
+                            row: None,
+                        };
+                        BagError::Decompress {
+                            path: path.clone(),
+                            what: format!("zstd message at {at}"),
+                            reason,
+                        }
+                    })?;
+                }
+            }
+            result
         }
-        // As rosbag2 and rosbags do: only the file name of each entry counts.
-        let files = meta
-            .relative_file_paths
-            .iter()
-            .map(|f| path.join(Path::new(f).file_name().unwrap_or_default()))
-            .collect();
-        return Ok((Some(meta), files));
     }
-    let mut files: Vec<PathBuf> = std::fs::read_dir(path)
-        .map_err(io)?
-        .filter_map(Result::ok)
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
-        .collect();
-    files.sort();
-    if files.is_empty() {
-        return Err(BagError::NotABag {
-            path: path.to_path_buf(),
-        });
-    }
-    Ok((None, files))
 }

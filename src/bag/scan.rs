@@ -37,6 +37,8 @@ pub(super) struct StoredMessage {
     pub(super) file: usize,
     pub(super) offset: u64,
     pub(super) chunk_record: Option<usize>,
+    /// Row id in sqlite3 storage (then `offset` is 0).
+    pub(super) row: Option<i64>,
     pub(super) sequence: u32,
     pub(super) log_time: u64,
     pub(super) publish_time: u64,
@@ -110,6 +112,18 @@ fn record_name(op: u8) -> &'static str {
 }
 
 impl Scan {
+    /// The index of `info` in `channels`, added if new: equal channels of several files (or
+    /// storage plugins) are one.
+    pub(super) fn channel(&mut self, info: ChannelInfo) -> usize {
+        match self.channels.iter().position(|x| *x == info) {
+            Some(i) => i,
+            None => {
+                self.channels.push(info);
+                self.channels.len() - 1
+            }
+        }
+    }
+
     /// Walks one file (module docs, stage 2).
     pub(super) fn file(&mut self, path: &Path, file: usize, data: &[u8]) -> Result<(), BagError> {
         self.schemas.clear();
@@ -268,13 +282,7 @@ impl Scan {
                     encoding: c.message_encoding,
                     metadata: c.metadata,
                 };
-                let index = match self.channels.iter().position(|x| *x == info) {
-                    Some(i) => i,
-                    None => {
-                        self.channels.push(info);
-                        self.channels.len() - 1
-                    }
-                };
+                let index = self.channel(info);
                 self.channel_ids.insert(c.id, index);
             }
             Record::Message { header, data } => {
@@ -286,6 +294,7 @@ impl Scan {
                     file: at.file,
                     offset: at.offset,
                     chunk_record: at.chunk_record,
+                    row: None,
                     sequence: header.sequence,
                     log_time: header.log_time,
                     publish_time: header.publish_time,

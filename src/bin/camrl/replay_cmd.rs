@@ -118,7 +118,8 @@ pub fn run_record(a: RecordSimArgs) -> Result<()> {
 /// Arguments of `camrl replay`.
 #[derive(Args, Debug)]
 pub struct ReplayArgs {
-    /// Bag directory (with metadata.yaml) or .mcap file.
+    /// Bag directory (with metadata.yaml; MCAP or sqlite3 storage, zstd-compressed or not), or
+    /// one .mcap / .db3 (/ .zstd) file.
     bag: PathBuf,
     /// `camrl_nav` parameter file(s), as the node takes them (`--params-file`, repeatable, in
     /// order): the navigator's configuration, the schedule (`tick_on_input`), the topics
