@@ -23,6 +23,9 @@ mod ros_interop;
 // rosbag2 MCAP bags: record a simulated episode, read it back against the simulation, replay it through the navigator (ORCA reproduces its commands), damaged files, rosbags cross-check.
 #[cfg(feature = "ros")]
 mod bag_replay;
+// Bags from real robots: sqlite3 storage and rosbag2 zstd compression (file, message) written by rosbags, read back against what was written, replayed; damaged databases, layouts, values and zstd streams, unsupported formats.
+#[cfg(feature = "ros")]
+mod bag_sqlite;
 // Closed loop over DDS, separate processes: camrl_crowd_sim (lockstep) + camrl_nav (tick_on_input) reproduce the in-process evaluation case by case (ORCA, learned CAM-RL; 20 cases).
 #[cfg(feature = "ros")]
 mod closed_loop;
