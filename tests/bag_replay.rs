@@ -214,6 +214,38 @@ fn replaying_the_orca_episode_reproduces_its_commands() {
 }
 
 #[test]
+fn inputs_in_another_frame_are_rejected_and_counted_not_fed() {
+    // A replay has no TF: a bag recorded in `odom`, replayed for a node whose `odom_frame`
+    // is `map`, must not drive on untransformed inputs.
+    let tmp = tempfile::tempdir().unwrap();
+    let (bag_dir, _, _) = record(tmp.path());
+    let bag = BagReader::open(&bag_dir).unwrap();
+    let cfg = SimConfig::default();
+    let mut nav = Navigator::new(loose_nav(), Box::new(OrcaRobot::new(cfg.orca))).unwrap();
+    let config = ReplayConfig {
+        odom_frame: "map".into(),
+        ..ReplayConfig::default()
+    };
+    let s = replay(&bag, &mut nav, &config).unwrap();
+    assert_eq!(s.commands, 0, "drove on inputs in the wrong frame:\n{s}");
+    for topic in ["/humans", "/odom", "/goal_pose"] {
+        let reason = format!("{topic} in frame `odom`, not `map` (a replay has no TF)");
+        let fed = s.inputs.get(topic).copied().unwrap_or(0);
+        assert!(fed > 0, "no {topic} input:\n{s}");
+        assert_eq!(s.rejected.get(&reason), Some(&fed), "{reason}\n{s}");
+    }
+    assert!(s.to_string().contains("a replay has no TF"), "{s}");
+    // The same bag in its own frame drives.
+    let mut nav = Navigator::new(loose_nav(), Box::new(OrcaRobot::new(cfg.orca))).unwrap();
+    let config = ReplayConfig {
+        odom_frame: "odom".into(),
+        ..ReplayConfig::default()
+    };
+    let s = replay(&bag, &mut nav, &config).unwrap();
+    assert!(s.commands > 0 && s.rejected.is_empty(), "{s}");
+}
+
+#[test]
 fn replaying_the_orca_episode_in_lockstep_reproduces_its_commands() {
     // The node's `tick_on_input` schedule: one tick per state (odometry + humans with one
     // stamp), the first one after the first goal, each at its state's stamp.

@@ -6,7 +6,9 @@
 //! How a replay works:
 //! 1. the input topics (humans — `TrackedHumanArray` or `People` —, `odom`, `goal_pose`) are
 //!    required, `cmd_vel` (`Twist` or `TwistStamped`) and `/clock` optional; every message
-//!    is decoded first, so a corrupt bag fails before anything is replayed;
+//!    is decoded first, so a corrupt bag fails before anything is replayed; humans, odometry
+//!    and goal must be in `odom_frame` (or have an empty frame id): a replay has no TF, so
+//!    any other frame is not fed but counted in `rejected`, naming topic and frame;
 //! 2. the bag's log time is the steady clock (the receive time of each message and
 //!    `NavTime::steady`); every input is handed to the navigator in log-time order;
 //! 3. timer mode (default): ticks every `control_period` ([`TimerSchedule`]) from the first
@@ -116,6 +118,10 @@ pub struct ReplayConfig {
     pub lockstep: bool,
     /// Keep every tick in [`ReplaySummary::tick_log`] (default: `false`).
     pub keep_ticks: bool,
+    /// The frame of humans, odometry and goal (the node's `odom_frame`; empty: `odom`). A
+    /// replay has no TF: an input whose non-empty `header.frame_id` differs is not fed but
+    /// counted in [`ReplaySummary::rejected`], where the node would have transformed it.
+    pub odom_frame: String,
 }
 
 impl ReplayConfig {
@@ -145,6 +151,7 @@ impl ReplayConfig {
             clock,
             lockstep: setup.config.tick_on_input,
             keep_ticks: false,
+            odom_frame: setup.config.odom_frame.clone(),
         }
     }
 }
@@ -227,6 +234,8 @@ enum Event {
     Goal(GoalInput),
     Clock(f64),
     Cmd(Command),
+    /// An input in a frame the replay cannot use: counted under this reason, not fed.
+    WrongFrame(String),
 }
 
 fn wrong_type(m: &MessageView<'_>, expected: &str) -> BagError {
@@ -237,27 +246,63 @@ fn wrong_type(m: &MessageView<'_>, expected: &str) -> BagError {
     }
 }
 
+/// The input's frame as the replay can use it (see [`ReplayConfig::odom_frame`]).
+fn in_frame(event: Event, topic: &str, frame_id: &str, odom_frame: &str) -> Event {
+    let expected = if odom_frame.is_empty() {
+        "odom"
+    } else {
+        odom_frame
+    };
+    if frame_id.is_empty() || frame_id == expected {
+        event
+    } else {
+        Event::WrongFrame(format!(
+            "{topic} in frame `{frame_id}`, not `{expected}` (a replay has no TF)"
+        ))
+    }
+}
+
 /// Decodes a message of one of the replayed topics (stage 1).
-fn event(m: &MessageView<'_>, topics: &ReplayTopics) -> Result<Event, BagError> {
+fn event(m: &MessageView<'_>, config: &ReplayConfig) -> Result<Event, BagError> {
+    let topics = &config.topics;
+    let frame = config.odom_frame.as_str();
     let topic = m.topic();
     let msg = m.decode();
     let t = m.log_time_secs();
     Ok(if topic == topics.humans {
         match msg? {
-            BagMessage::TrackedHumans(h) => {
-                Event::Humans(humans_input(&h), h.header.stamp.to_nanos())
-            }
-            BagMessage::People(p) => Event::Humans(people_input(&p), p.header.stamp.to_nanos()),
+            BagMessage::TrackedHumans(h) => in_frame(
+                Event::Humans(humans_input(&h), h.header.stamp.to_nanos()),
+                topic,
+                &h.header.frame_id,
+                frame,
+            ),
+            BagMessage::People(p) => in_frame(
+                Event::Humans(people_input(&p), p.header.stamp.to_nanos()),
+                topic,
+                &p.header.frame_id,
+                frame,
+            ),
             _ => return Err(wrong_type(m, "camrl_msgs/msg/TrackedHumanArray")),
         }
     } else if topic == topics.odom {
         match msg? {
-            BagMessage::Odometry(o) => Event::Odom(odom_input(&o), o.header.stamp.to_nanos()),
+            BagMessage::Odometry(o) => in_frame(
+                Event::Odom(odom_input(&o), o.header.stamp.to_nanos()),
+                topic,
+                &o.header.frame_id,
+                frame,
+            ),
             _ => return Err(wrong_type(m, "nav_msgs/msg/Odometry")),
         }
     } else if topic == topics.goal {
         match msg? {
-            BagMessage::PoseStamped(g) => Event::Goal(goal_input(&g)),
+            BagMessage::PoseStamped(g) => in_frame(
+                Event::Goal(goal_input(&g)),
+                topic,
+                &g.header.frame_id,
+                frame,
+            ),
             _ => return Err(wrong_type(m, "geometry_msgs/msg/PoseStamped")),
         }
     } else if topic == topics.clock {
@@ -316,7 +361,7 @@ pub fn replay(
     let mut inputs = Vec::new();
     let mut recorded = Vec::new();
     for m in bag.messages(&names)? {
-        match event(&m, topics)? {
+        match event(&m, config)? {
             Event::Cmd(c) => recorded.push((m.log_time(), c)),
             e => inputs.push((m.log_time(), m.topic(), e)),
         }
@@ -376,6 +421,11 @@ fn feed(navigator: &mut Navigator, s: &mut ReplaySummary, t_ns: u64, topic: &str
         }),
         Event::Odom(o, _) => navigator.set_odom(*o, received),
         Event::Goal(g) => navigator.set_goal(*g, received),
+        Event::WrongFrame(why) => {
+            *s.inputs.entry(topic.to_string()).or_default() += 1;
+            *s.rejected.entry(why.clone()).or_default() += 1;
+            return;
+        }
         Event::Clock(_) | Event::Cmd(_) => return,
     };
     *s.inputs.entry(topic.to_string()).or_default() += 1;
@@ -473,7 +523,7 @@ fn lockstep_slots(
                 }
                 None
             }
-            Event::Clock(_) | Event::Cmd(_) => None,
+            Event::Clock(_) | Event::Cmd(_) | Event::WrongFrame(_) => None,
         };
         if let Some((input, stamp_ns)) = pair {
             let now = NavTime {
