@@ -373,14 +373,7 @@ fn truncated_and_corrupt_bags_give_clear_errors_and_never_panic() {
         other => panic!("flipped byte: {other:?}"),
     }
     // Random damage anywhere: errors or (damage in skipped index records) success, no panic.
-    let mut state = 0x2545_f491_4f6c_dd1d_u64;
-    for _ in 0..300 {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        let mut damaged = bytes.clone();
-        let at = (state as usize) % damaged.len();
-        damaged[at] = (state >> 32) as u8;
+    for damaged in random_byte_damage(&bytes, 300) {
         std::fs::write(&file, &damaged).unwrap();
         if let Ok(bag) = BagReader::open(&file) {
             for m in bag.all_messages() {
@@ -713,4 +706,19 @@ fn a_bag_with_one_goal_drives_with_the_default_goal_timeout() {
     assert!(s.commands <= 3, "{s}");
     let stale = s.stops_by_reason.get("stale_input").copied();
     assert_eq!(stale, Some(s.ticks - s.commands - 1), "{s}");
+}
+
+/// `count` copies of `bytes`, each with one byte overwritten at a pseudo-random place
+/// (xorshift64, fixed seed: the same damage on every run), for the bag damage tests.
+pub(super) fn random_byte_damage(bytes: &[u8], count: usize) -> impl Iterator<Item = Vec<u8>> + '_ {
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    (0..count).map(move |_| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let mut damaged = bytes.to_vec();
+        let at = (state as usize) % damaged.len();
+        damaged[at] = (state >> 32) as u8;
+        damaged
+    })
 }

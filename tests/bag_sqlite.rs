@@ -271,14 +271,7 @@ fn damaged_sqlite3_and_zstd_bags_give_clear_errors_and_never_panic() {
     }
     assert!(errors >= 30, "{errors} of 40 cuts failed");
     // Random damage: no panic.
-    let mut state = 0x2545_f491_4f6c_dd1d_u64;
-    for _ in 0..100 {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        let mut damaged = bytes.clone();
-        let at = (state as usize) % damaged.len();
-        damaged[at] = (state >> 32) as u8;
+    for damaged in super::bag_replay::random_byte_damage(&bytes, 100) {
         std::fs::write(&file, &damaged).unwrap();
         if let Ok(bag) = BagReader::open(&file) {
             bag.all_messages().for_each(|m| drop(m.decode()));
