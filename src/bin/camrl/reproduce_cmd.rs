@@ -149,8 +149,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                 continue;
             }
             let name = p.display_name();
-            let path = a.out.join(format!("{name}_{kind}_{humans}h.json"));
-            reports.push(report_for(&a, &spec(&sim, kind, humans), p, &name, &path)?);
+            reports.push(report_for(&a, &spec(&sim, kind, humans), p, &name)?);
         }
     }
     if a.add_visible {
@@ -164,21 +163,13 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                 .filter(|p| !p.display_name().starts_with(ORACLE) && !deployed(p))
             {
                 let name = format!("{}{VISIBLE}", p.display_name());
-                let path = a.out.join(format!("{name}_{kind}_{humans}h.json"));
-                reports.push(report_for(
-                    &a,
-                    &spec(&visible, kind, humans),
-                    p,
-                    &name,
-                    &path,
-                )?);
+                reports.push(report_for(&a, &spec(&visible, kind, humans), p, &name)?);
             }
         }
     }
     for (kind, humans, p) in later {
         let name = p.display_name();
-        let path = a.out.join(format!("{name}_{kind}_{humans}h.json"));
-        reports.push(report_for(&a, &spec(&sim, kind, humans), p, &name, &path)?);
+        reports.push(report_for(&a, &spec(&sim, kind, humans), p, &name)?);
     }
     // World order, then plain, as deployed, visible (stable: method order kept within).
     reports.sort_by_key(|r| {
@@ -293,14 +284,17 @@ fn warn_skipped(skipped: &[String], models: &Path) {
     }
 }
 
-/// Evaluates `p` on `spec` (or reuses the report at `path` under `--resume`) and writes it.
+/// Evaluates `p` on `spec` as row `name` (or reuses its report under `--resume`) and
+/// writes it to `<out>/<name>_<scenario>_<n>h.json`.
 fn report_for(
     a: &ReproduceArgs,
     spec: &EvalSpec,
     p: &PreparedPolicy,
     name: &str,
-    path: &Path,
 ) -> Result<EvalReport> {
+    let path = &a
+        .out
+        .join(format!("{name}_{}_{}h.json", spec.scenario, spec.n_humans));
     if a.resume && path.is_file() {
         match read_report(path) {
             Ok(r) if matches(&r, spec, name) => {
