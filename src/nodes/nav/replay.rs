@@ -51,7 +51,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::PathBuf;
 
-use super::inputs::{goal_input, humans_input, odom_input, people_input};
+use super::inputs::{check_frame, goal_input, humans_input, odom_input, people_input};
 use super::outputs::command_from_twist;
 use super::schedule::{pair_time, Lockstep, PairInput, TimerSchedule};
 use super::setup::NavNodeSetup;
@@ -253,12 +253,11 @@ fn in_frame(event: Event, topic: &str, frame_id: &str, odom_frame: &str) -> Even
     } else {
         odom_frame
     };
-    if frame_id.is_empty() || frame_id == expected {
-        event
-    } else {
-        Event::WrongFrame(format!(
+    match check_frame("replayed input", frame_id, expected) {
+        Ok(()) => event,
+        Err(_) => Event::WrongFrame(format!(
             "{topic} in frame `{frame_id}`, not `{expected}` (a replay has no TF)"
-        ))
+        )),
     }
 }
 
