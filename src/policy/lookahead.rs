@@ -98,6 +98,18 @@ pub struct LookaheadConfig {
     /// velocity ([`crowd_rollout`]), so a human dodging another is seen swerving.
     #[serde(default)]
     pub collision_prediction: CollisionPrediction,
+    /// Human speed, m/s, at and above which the full `collision_margin` applies (default:
+    /// `0`: every human gets the full margin). Below it the margin shrinks in proportion: the
+    /// margin is for a human whose velocity changes over the horizon, and one standing still
+    /// (at its goal, say) stays where it is — with the full margin a robot freezes behind it
+    /// or beside a goal it stands next to (test cases with 5 humans: most timeouts).
+    #[serde(default)]
+    pub collision_margin_speed: f64,
+    /// Check each held action only until it would reach the goal (default: `false`: the
+    /// whole horizon): the episode ends there, and on a robot the navigator stops; a human
+    /// beyond the goal otherwise rules out the approach to it.
+    #[serde(default)]
+    pub collision_until_goal: bool,
 }
 
 /// How the collision horizon predicts the humans' paths.
@@ -159,6 +171,8 @@ impl Default for LookaheadConfig {
             collision_horizon: 0.0,
             collision_margin: 0.0,
             collision_prediction: CollisionPrediction::ConstantVelocity,
+            collision_margin_speed: 0.0,
+            collision_until_goal: false,
         }
     }
 }
@@ -215,6 +229,8 @@ pub struct Lookahead {
     contacts: Vec<f64>,
     /// The same without the margin (empty unless a margin is set).
     plain_contacts: Vec<f64>,
+    /// Each human's margin this decision ([`LookaheadConfig::collision_margin_speed`]).
+    margins: Vec<f64>,
     /// The humans' paths over the horizon (`collision_prediction: orca` or `both`).
     rollout: crowd_rollout::CrowdRollout,
     values: Vec<f32>,
@@ -231,12 +247,16 @@ impl Lookahead {
     pub const COLLISION_HORIZON: Range = Range::NON_NEGATIVE;
     /// Valid collision margin, m.
     pub const COLLISION_MARGIN: Range = Range::NON_NEGATIVE;
+    /// Valid full-margin speed, m/s.
+    pub const COLLISION_MARGIN_SPEED: Range = Range::NON_NEGATIVE;
 
     /// Validates `config` and builds the engine.
     pub fn new(config: &LookaheadConfig) -> Result<Self, LookaheadConfigError> {
         Self::GAMMA.check("gamma", config.gamma)?;
         Self::COLLISION_HORIZON.check("collision_horizon", config.collision_horizon)?;
         Self::COLLISION_MARGIN.check("collision_margin", config.collision_margin)?;
+        Self::COLLISION_MARGIN_SPEED
+            .check("collision_margin_speed", config.collision_margin_speed)?;
         if let Some(l) = &config.robot_limits {
             l.validate()?;
         }
@@ -252,6 +272,7 @@ impl Lookahead {
             bounds: Vec::new(),
             contacts: Vec::new(),
             plain_contacts: Vec::new(),
+            margins: Vec::new(),
             rollout: Default::default(),
             values: Vec::new(),
             scores: Vec::new(),
@@ -297,6 +318,18 @@ impl Lookahead {
     /// Sets [`LookaheadConfig::collision_prediction`].
     pub fn set_collision_prediction(&mut self, prediction: CollisionPrediction) {
         self.config.collision_prediction = prediction;
+    }
+
+    /// Sets [`LookaheadConfig::collision_margin_speed`] (validated: finite, ≥ 0).
+    pub fn set_collision_margin_speed(&mut self, speed: f64) -> Result<(), LookaheadConfigError> {
+        Self::COLLISION_MARGIN_SPEED.check("collision_margin_speed", speed)?;
+        self.config.collision_margin_speed = speed;
+        Ok(())
+    }
+
+    /// Sets [`LookaheadConfig::collision_until_goal`].
+    pub fn set_collision_until_goal(&mut self, on: bool) {
+        self.config.collision_until_goal = on;
     }
 
     /// Sets [`LookaheadConfig::robot_limits`] (validated: finite, positive).
@@ -379,6 +412,19 @@ impl Lookahead {
         let rolled = self.config.collision_horizon > 0.0
             && prediction != CollisionPrediction::ConstantVelocity;
         let straight = prediction != CollisionPrediction::Orca;
+        let (margin, full_speed) = (
+            self.config.collision_margin,
+            self.config.collision_margin_speed,
+        );
+        self.margins.clear();
+        self.margins.extend(obs.humans.iter().map(|h| {
+            if full_speed > 0.0 {
+                margin * (h.velocity.norm() / full_speed).min(1.0)
+            } else {
+                margin
+            }
+        }));
+        let has_margin = margin > 0.0;
         if rolled {
             let steps = (self.config.collision_horizon / dt).ceil() as usize;
             self.rollout.run(obs.humans, dt, steps);
@@ -398,14 +444,27 @@ impl Lookahead {
             }
             let d_g = (robot.goal - position).norm();
             let reached_goal = d_g < robot.radius;
-            let horizon = self.config.collision_horizon;
-            let margin = self.config.collision_margin;
-            if horizon > 0.0 {
+            let full_horizon = self.config.collision_horizon;
+            if full_horizon > 0.0 {
+                // checked until the held action would reach the goal, where the episode ends
+                let horizon = if self.config.collision_until_goal {
+                    time_to_contact(
+                        &(robot.goal - robot.position),
+                        &(-v),
+                        robot.radius,
+                        full_horizon,
+                    )
+                    .map_or(full_horizon, |t| t.min(full_horizon))
+                } else {
+                    full_horizon
+                };
+                let margins = &self.margins;
                 // a step that reaches the goal ends the episode: nothing to hold
-                let contact = |margin: f64| {
+                let contact = |scale: f64| {
                     if reached_goal {
                         return f64::INFINITY;
                     }
+                    let margin = |i: usize| scale * margins[i];
                     let orca = if rolled {
                         self.rollout
                             .first_contact(&robot.position, &v, robot.radius, margin, horizon)
@@ -418,18 +477,19 @@ impl Lookahead {
                     }
                     obs.humans
                         .iter()
-                        .filter_map(|h| {
+                        .enumerate()
+                        .filter_map(|(i, h)| {
                             time_to_contact(
                                 &(h.position - robot.position),
                                 &(h.velocity - v),
-                                h.radius + robot.radius + margin,
+                                h.radius + robot.radius + margin(i),
                                 horizon,
                             )
                         })
                         .fold(orca, f64::min)
                 };
-                self.contacts.push(contact(margin));
-                if margin > 0.0 {
+                self.contacts.push(contact(1.0));
+                if has_margin {
                     self.plain_contacts.push(contact(0.0));
                 }
             }
@@ -945,6 +1005,92 @@ mod tests {
             ..Default::default()
         })
         .is_err());
+    }
+
+    /// With `collision_margin_speed`, a human standing beside the line gets no margin (the
+    /// robot passes it as with contact only) and a slow one a proportional part of it.
+    #[test]
+    fn the_margin_shrinks_with_the_humans_speed() {
+        let r = robot((0.0, 10.0));
+        let straight = ActionSpace::default()
+            .index_of(Action::Move {
+                heading: 4,
+                speed: 4,
+            })
+            .unwrap();
+        let contact = |human: ObservableState, full_speed: f64| {
+            let mut l = Lookahead::new(&LookaheadConfig {
+                collision_horizon: 4.0,
+                collision_margin: 0.2,
+                collision_margin_speed: full_speed,
+                ..Default::default()
+            })
+            .unwrap();
+            let best = l.evaluate(&Toward, &obs(&r, &[human])).unwrap();
+            (best, l.contacts()[straight])
+        };
+        // standing 0.7 m beside the line, 3 m ahead: within the full margin's 0.8 m
+        let standing = crate::testutil::human((0.7, 3.0), (0.0, 0.0));
+        let (best, c) = contact(standing, 0.0);
+        assert!(c.is_finite());
+        assert_ne!(best, straight);
+        let (best, c) = contact(standing, 1.0);
+        assert!(c.is_infinite(), "{c}");
+        assert_eq!(best, straight);
+        // walking down at 0.5 m/s 0.75 m beside it: half the margin (0.7 m) clears it, the
+        // full one (0.8 m) does not; at or above the full-margin speed nothing changes
+        let slow = crate::testutil::human((0.75, 3.0), (0.0, -0.5));
+        assert!(contact(slow, 1.0).1.is_infinite());
+        assert!(contact(slow, 0.0).1.is_finite());
+        assert_eq!(contact(slow, 0.5).1, contact(slow, 0.0).1);
+        assert!(Lookahead::new(&LookaheadConfig {
+            collision_margin_speed: f64::NAN,
+            ..Default::default()
+        })
+        .is_err());
+    }
+
+    /// With `collision_until_goal`, a held action is checked only until it would reach the
+    /// goal: a human crossing beyond the goal no longer rules out the approach to it.
+    #[test]
+    fn the_collision_check_ends_where_the_goal_is_reached() {
+        let r = robot((0.0, 2.0));
+        let straight = ActionSpace::default()
+            .index_of(Action::Move {
+                heading: 4,
+                speed: 4,
+            })
+            .unwrap();
+        // crossing the line 3 m ahead, 1 m beyond the goal, arriving there after 3 s: the held
+        // straight action (1 m/s) would meet it after ≈ 2.6 s, long after reaching the goal
+        // at 1.7 s (within the robot's radius)
+        let beyond = [crate::testutil::human((-3.0, 3.0), (1.0, 0.0))];
+        let check = |until_goal: bool| {
+            let mut l = Lookahead::new(&LookaheadConfig {
+                collision_horizon: 3.5,
+                collision_until_goal: until_goal,
+                ..Default::default()
+            })
+            .unwrap();
+            let best = l.evaluate(&Toward, &obs(&r, &beyond)).unwrap();
+            (best, l.contacts()[straight])
+        };
+        let (best, c) = check(false);
+        assert!(c > 1.7 && c < 3.5, "{c}");
+        assert_ne!(best, straight);
+        let (best, c) = check(true);
+        assert!(c.is_infinite(), "{c}");
+        assert_eq!(best, straight);
+        // a human on the way to the goal is still seen: 1 m ahead, walking at the robot
+        let ahead = [crate::testutil::human((0.0, 1.5), (0.0, -1.0))];
+        let mut l = Lookahead::new(&LookaheadConfig {
+            collision_horizon: 3.5,
+            collision_until_goal: true,
+            ..Default::default()
+        })
+        .unwrap();
+        l.evaluate(&Toward, &obs(&r, &ahead)).unwrap();
+        assert!(l.contacts()[straight] < 0.5);
     }
 
     /// Boxed in by humans closing from every side, every action touches one: the robot takes

@@ -135,6 +135,14 @@ pub struct RlConfig {
     /// How the collision horizon moves the humans, in training and in the model file
     /// (default: `constant_velocity`); see [`LookaheadConfig::collision_prediction`].
     pub lookahead_collision_prediction: CollisionPrediction,
+    /// Human speed at and above which the collision margin applies in full, m/s, in
+    /// training and in the model file (default: `0`: every human the full margin); see
+    /// [`LookaheadConfig::collision_margin_speed`].
+    pub lookahead_collision_margin_speed: f64,
+    /// The collision horizon checks each held action only until it would reach the goal, in
+    /// training and in the model file (default: `false`); see
+    /// [`LookaheadConfig::collision_until_goal`].
+    pub lookahead_collision_until_goal: bool,
     /// With `targets: oracle`, relabel and store every this many states of an episode
     /// (default: `1`, all): the oracle's search is the cost (probe p26, stride 2: ≈ 0.3 RL
     /// episodes/s, against ≈ 1 without relabelling).
@@ -251,6 +259,8 @@ impl Default for RlConfig {
             lookahead_collision_horizon: 0.0,
             lookahead_collision_margin: 0.0,
             lookahead_collision_prediction: CollisionPrediction::ConstantVelocity,
+            lookahead_collision_margin_speed: 0.0,
+            lookahead_collision_until_goal: false,
             oracle_stride: 1,
         }
     }
@@ -408,6 +418,8 @@ impl TrainConfig {
             collision_horizon: self.rl.lookahead_collision_horizon,
             collision_margin: self.rl.lookahead_collision_margin,
             collision_prediction: self.rl.lookahead_collision_prediction,
+            collision_margin_speed: self.rl.lookahead_collision_margin_speed,
+            collision_until_goal: self.rl.lookahead_collision_until_goal,
             ..LookaheadConfig::for_sim(&self.train_sim_config())
         }
     }
@@ -443,6 +455,10 @@ impl TrainConfig {
         Lookahead::COLLISION_MARGIN.check(
             "rl.lookahead_collision_margin",
             rl.lookahead_collision_margin,
+        )?;
+        Lookahead::COLLISION_MARGIN_SPEED.check(
+            "rl.lookahead_collision_margin_speed",
+            rl.lookahead_collision_margin_speed,
         )?;
         if rl.targets == TargetKind::GreedyBackup
             && (rl.store_timeouts || rl.timeout_penalty.is_some())

@@ -148,6 +148,15 @@ pub struct PolicyArgs {
     /// `orca` (ORCA among themselves) or `both` (clear of both paths) (overrides the model's).
     #[arg(long, value_name = "PREDICTION", value_parser = parse_collision_prediction)]
     pub collision_prediction: Option<CollisionPrediction>,
+    /// Learned policies: the human speed at and above which the collision margin applies in
+    /// full, m/s; slower humans get a proportionally smaller one (overrides the model's;
+    /// 0 = every human the full margin).
+    #[arg(long, value_name = "M/S")]
+    pub collision_margin_speed: Option<f64>,
+    /// Learned policies: check each held action only until it would reach the goal
+    /// (overrides the model's).
+    #[arg(long)]
+    pub collision_until_goal: bool,
 }
 
 /// `--collision-prediction`'s value, by its YAML name.
@@ -170,6 +179,8 @@ impl Default for PolicyArgs {
             collision_horizon: None,
             collision_margin: None,
             collision_prediction: None,
+            collision_margin_speed: None,
+            collision_until_goal: false,
         }
     }
 }
@@ -255,6 +266,12 @@ impl PolicyArgs {
             Some(CollisionPrediction::Both) => name.push_str("_cv+orca"),
             _ => {}
         }
+        if let Some(s) = self.collision_margin_speed.filter(|s| *s > 0.0) {
+            name.push_str(&format!("_marginspeed{s}"));
+        }
+        if self.collision_until_goal {
+            name.push_str("_untilgoal");
+        }
         if self.nav_params.is_some() {
             name.push_str("_deployed");
         }
@@ -329,6 +346,12 @@ impl PreparedPolicy {
                 }
                 if let Some(p) = a.collision_prediction {
                     policy.set_collision_prediction(p);
+                }
+                if let Some(s) = a.collision_margin_speed {
+                    policy.set_collision_margin_speed(s)?;
+                }
+                if a.collision_until_goal {
+                    policy.set_collision_until_goal(true);
                 }
                 policy.set_robot_limits(self.limits)?;
                 Ok(Box::new(policy))

@@ -78,18 +78,18 @@ impl CrowdRollout {
     }
 
     /// The first time within `horizon` s at which a disc of `radius` starting at `position` and
-    /// moving at `velocity` comes within `margin` of a rolled-out human, or `None`.
+    /// moving at `velocity` comes within `margin(i)` of rolled-out human i, or `None`.
     pub fn first_contact(
         &self,
         position: &Vec2,
         velocity: &Vec2,
         radius: f64,
-        margin: f64,
+        margin: impl Fn(usize) -> f64,
         horizon: f64,
     ) -> Option<f64> {
         let mut first: Option<f64> = None;
         for i in 0..self.radii.len() {
-            let reach = self.radii[i] + radius + margin;
+            let reach = self.radii[i] + radius + margin(i);
             for k in 0..self.positions.len().saturating_sub(1) {
                 let t0 = k as f64 * self.dt;
                 if t0 > horizon || first.is_some_and(|f| f <= t0) {
@@ -155,18 +155,18 @@ mod tests {
         let still = Vec2::zeros();
         // Far from everyone: no contact.
         assert!(r
-            .first_contact(&Vec2::new(-5.0, -5.0), &still, 0.3, 0.2, 4.0)
+            .first_contact(&Vec2::new(-5.0, -5.0), &still, 0.3, |_| 0.2, 4.0)
             .is_none());
         // Where human 0 starts: contact at once.
         assert_eq!(
-            r.first_contact(&Vec2::new(0.5, 2.0), &still, 0.3, 0.0, 4.0),
+            r.first_contact(&Vec2::new(0.5, 2.0), &still, 0.3, |_| 0.0, 4.0),
             Some(0.0)
         );
         // On human 0's rolled-out path two seconds ahead, standing still: contact near 2 s,
         // and none within a 1 s horizon.
         let ahead = r.positions[8][0];
-        let t = r.first_contact(&ahead, &still, 0.3, 0.0, 4.0).unwrap();
+        let t = r.first_contact(&ahead, &still, 0.3, |_| 0.0, 4.0).unwrap();
         assert!(t > 1.0 && t <= 2.0 + 1e-9, "{t}");
-        assert!(r.first_contact(&ahead, &still, 0.3, 0.0, 1.0).is_none());
+        assert!(r.first_contact(&ahead, &still, 0.3, |_| 0.0, 1.0).is_none());
     }
 }

@@ -165,6 +165,16 @@ impl LookaheadPolicy {
         self.engine.set_collision_prediction(prediction);
     }
 
+    /// Sets [`super::LookaheadConfig::collision_margin_speed`].
+    pub fn set_collision_margin_speed(&mut self, speed: f64) -> Result<(), LookaheadConfigError> {
+        self.engine.set_collision_margin_speed(speed)
+    }
+
+    /// Sets [`super::LookaheadConfig::collision_until_goal`].
+    pub fn set_collision_until_goal(&mut self, on: bool) {
+        self.engine.set_collision_until_goal(on);
+    }
+
     /// Sets [`LookaheadConfig::robot_limits`] (the base's speed and acceleration limits).
     pub fn set_robot_limits(
         &mut self,
