@@ -63,8 +63,8 @@ fn agrees_with_written(bag: &BagReader, written: &serde_json::Value, what: &str)
             "{what} {}",
             t.name
         );
-        // sqlite3 keeps the hash per topic; rosbags' MCAP writer only in metadata.yaml (its
-        // channels have no `topic_type_hash`), and the reader reports what the storage holds.
+        // sqlite3 keeps the hash per topic, rosbags' MCAP writer only in metadata.yaml (its
+        // channels have no `topic_type_hash`): the reader reports it from either.
         let meta = bag.metadata().unwrap();
         let listed = meta
             .topics_with_message_count
@@ -72,16 +72,12 @@ fn agrees_with_written(bag: &BagReader, written: &serde_json::Value, what: &str)
             .find(|m| m.topic_metadata.name == t.name)
             .map(|m| m.topic_metadata.type_description_hash.as_str());
         assert_eq!(listed, w["hash"].as_str(), "{what} {}", t.name);
-        if meta.storage_identifier == "sqlite3" {
-            assert_eq!(
-                t.type_hash,
-                w["hash"].as_str().unwrap(),
-                "{what} {}",
-                t.name
-            );
-        } else {
-            assert_eq!(t.type_hash, "", "{what} {}", t.name);
-        }
+        assert_eq!(
+            t.type_hash,
+            w["hash"].as_str().unwrap(),
+            "{what} {}",
+            t.name
+        );
         assert_eq!(t.encoding, "cdr");
         // Stored as written: names (metadata v9) or rosbag2's enum numbers (v8).
         let reliable = !(t.name == "/odom" || t.name == "/humans");

@@ -61,7 +61,8 @@ pub struct TopicInfo {
     pub message_count: u64,
     /// The channel's `offered_qos_profiles` YAML.
     pub offered_qos_profiles: String,
-    /// The channel's `topic_type_hash` (RIHS01), empty when absent.
+    /// The channel's `topic_type_hash` (RIHS01), else `metadata.yaml`'s for the topic; empty
+    /// when neither has one.
     pub type_hash: String,
 }
 
@@ -282,11 +283,26 @@ impl BagReader {
                 encoding: c.encoding.clone(),
                 message_count: 0,
                 offered_qos_profiles: meta(c, "offered_qos_profiles"),
-                type_hash: meta(c, "topic_type_hash"),
+                type_hash: self.type_hash(c),
             });
             entry.message_count += count;
         }
         topics.into_values().collect()
+    }
+
+    /// A channel's RIHS01 type hash: its own `topic_type_hash`, or else the one
+    /// `metadata.yaml` lists for its topic (rosbags' MCAP writer puts it only there).
+    fn type_hash(&self, c: &ChannelInfo) -> String {
+        let own = meta(c, "topic_type_hash");
+        if !own.is_empty() {
+            return own;
+        }
+        self.metadata
+            .iter()
+            .flat_map(|m| &m.topics_with_message_count)
+            .find(|t| t.topic_metadata.name == c.topic)
+            .map(|t| t.topic_metadata.type_description_hash.clone())
+            .unwrap_or_default()
     }
 
     /// The topic `name`, if the bag has it.
