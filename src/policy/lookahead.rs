@@ -110,6 +110,13 @@ pub struct LookaheadConfig {
     /// beyond the goal otherwise rules out the approach to it.
     #[serde(default)]
     pub collision_until_goal: bool,
+    /// With a collision horizon: when the action nearest the straight line to the goal at
+    /// full speed, held, stays clear (with the margin) of every human's predicted path all
+    /// the way to the goal, take it whatever the values say (default: `false`). The value
+    /// network extrapolates on states its demonstrations never reach — far off the line with
+    /// the crowd behind — and detours or loops there (5-human test cases).
+    #[serde(default)]
+    pub direct_when_clear: bool,
 }
 
 /// How the collision horizon predicts the humans' paths.
@@ -173,6 +180,7 @@ impl Default for LookaheadConfig {
             collision_prediction: CollisionPrediction::ConstantVelocity,
             collision_margin_speed: 0.0,
             collision_until_goal: false,
+            direct_when_clear: false,
         }
     }
 }
@@ -238,6 +246,8 @@ pub struct Lookahead {
     /// `[A·N]` attention in sorted-slot order; empty when the network has none.
     attention: Vec<f32>,
     discount: f64,
+    /// The action taken because the way to the goal is clear (`direct_when_clear`).
+    direct: Option<usize>,
 }
 
 impl Lookahead {
@@ -278,6 +288,7 @@ impl Lookahead {
             scores: Vec::new(),
             attention: Vec::new(),
             discount: 1.0,
+            direct: None,
         })
     }
 
@@ -330,6 +341,11 @@ impl Lookahead {
     /// Sets [`LookaheadConfig::collision_until_goal`].
     pub fn set_collision_until_goal(&mut self, on: bool) {
         self.config.collision_until_goal = on;
+    }
+
+    /// Sets [`LookaheadConfig::direct_when_clear`].
+    pub fn set_direct_when_clear(&mut self, on: bool) {
+        self.config.direct_when_clear = on;
     }
 
     /// Sets [`LookaheadConfig::robot_limits`] (validated: finite, positive).
@@ -512,6 +528,40 @@ impl Lookahead {
                 .map_err(state_error)?;
         }
         self.discount = self.config.gamma.powf(dt * robot.v_pref);
+        self.direct = None;
+        if self.config.direct_when_clear && self.config.collision_horizon > 0.0 {
+            let to_goal = robot.goal - robot.position;
+            let d_g = to_goal.norm();
+            if d_g > 1e-9 && robot.v_pref > 0.0 {
+                let i = self
+                    .space
+                    .nearest(to_goal * (robot.v_pref / d_g), robot.v_pref);
+                let v = self.velocities[i];
+                let speed = v.norm();
+                if speed > 1e-9 {
+                    // held until it passes the goal's nearest point
+                    let until = (d_g / speed).max(dt);
+                    let margins = &self.margins;
+                    let clear_rolled = !rolled
+                        || self
+                            .rollout
+                            .first_contact(&robot.position, &v, robot.radius, |k| margins[k], until)
+                            .is_none();
+                    let clear_straight = obs.humans.iter().enumerate().all(|(k, h)| {
+                        time_to_contact(
+                            &(h.position - robot.position),
+                            &(h.velocity - v),
+                            h.radius + robot.radius + margins[k],
+                            until,
+                        )
+                        .is_none()
+                    });
+                    if clear_rolled && clear_straight {
+                        self.direct = Some(i);
+                    }
+                }
+            }
+        }
         Ok(())
     }
 
@@ -567,6 +617,9 @@ impl Lookahead {
             if !s.is_nan() && best.is_none_or(|(_, b)| s > b + TIE_TOLERANCE) {
                 best = Some((i, s));
             }
+        }
+        if let Some(i) = self.direct {
+            return Ok(i);
         }
         best.map(|(i, _)| i).ok_or_else(|| {
             PolicyError::Backend("the value network returned no finite value".into())
@@ -1091,6 +1144,47 @@ mod tests {
         .unwrap();
         l.evaluate(&Toward, &obs(&r, &ahead)).unwrap();
         assert!(l.contacts()[straight] < 0.5);
+    }
+
+    /// With `direct_when_clear`, a network that would lead the robot away (V = d_g) is
+    /// overruled while the way to the goal is clear, and decides again once a human's path
+    /// crosses that way before the goal — even beyond the collision horizon.
+    #[test]
+    fn a_clear_way_to_the_goal_is_taken_whatever_the_values() {
+        struct Away;
+        impl ValueNet for Away {
+            fn kind(&self) -> crate::policy::nets::NetKind {
+                crate::policy::nets::NetKind::CamRl
+            }
+            fn forward(&self, batch: &crate::policy::nets::StateBatch) -> Tensor {
+                batch.robot.select(1, 0).shallow_clone()
+            }
+        }
+        let r = robot((0.0, 10.0));
+        let straight = ActionSpace::default()
+            .index_of(Action::Move {
+                heading: 4,
+                speed: 4,
+            })
+            .unwrap();
+        let decide = |humans: &[ObservableState], direct: bool| {
+            let mut l = Lookahead::new(&LookaheadConfig {
+                collision_horizon: 1.5,
+                collision_margin: 0.2,
+                direct_when_clear: direct,
+                ..Default::default()
+            })
+            .unwrap();
+            l.evaluate(&Away, &obs(&r, humans)).unwrap()
+        };
+        // far to the side, walking away from the line
+        let aside = [crate::testutil::human((5.0, 2.0), (1.0, 0.0))];
+        assert_ne!(decide(&aside, false), straight);
+        assert_eq!(decide(&aside, true), straight);
+        // walking across the line 6 m ahead, there after ≈ 6 s: beyond the 1.5 s horizon,
+        // before the goal (10 s away)
+        let across = [crate::testutil::human((-6.0, 6.0), (1.0, 0.0))];
+        assert_ne!(decide(&across, true), straight);
     }
 
     /// Boxed in by humans closing from every side, every action touches one: the robot takes

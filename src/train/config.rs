@@ -143,6 +143,10 @@ pub struct RlConfig {
     /// training and in the model file (default: `false`); see
     /// [`LookaheadConfig::collision_until_goal`].
     pub lookahead_collision_until_goal: bool,
+    /// The lookahead takes the action nearest the straight line to the goal when its way
+    /// there is clear, in training and in the model file (default: `false`); see
+    /// [`LookaheadConfig::direct_when_clear`].
+    pub lookahead_direct_when_clear: bool,
     /// With `targets: oracle`, relabel and store every this many states of an episode
     /// (default: `1`, all): the oracle's search is the cost (probe p26, stride 2: ≈ 0.3 RL
     /// episodes/s, against ≈ 1 without relabelling).
@@ -261,6 +265,7 @@ impl Default for RlConfig {
             lookahead_collision_prediction: CollisionPrediction::ConstantVelocity,
             lookahead_collision_margin_speed: 0.0,
             lookahead_collision_until_goal: false,
+            lookahead_direct_when_clear: false,
             oracle_stride: 1,
         }
     }
@@ -420,6 +425,7 @@ impl TrainConfig {
             collision_prediction: self.rl.lookahead_collision_prediction,
             collision_margin_speed: self.rl.lookahead_collision_margin_speed,
             collision_until_goal: self.rl.lookahead_collision_until_goal,
+            direct_when_clear: self.rl.lookahead_direct_when_clear,
             ..LookaheadConfig::for_sim(&self.train_sim_config())
         }
     }

@@ -157,6 +157,10 @@ pub struct PolicyArgs {
     /// (overrides the model's).
     #[arg(long)]
     pub collision_until_goal: bool,
+    /// Learned policies: take the action nearest the straight line to the goal when, held,
+    /// it stays clear of every human's predicted path up to the goal (overrides the model's).
+    #[arg(long)]
+    pub direct_when_clear: bool,
 }
 
 /// `--collision-prediction`'s value, by its YAML name.
@@ -181,6 +185,7 @@ impl Default for PolicyArgs {
             collision_prediction: None,
             collision_margin_speed: None,
             collision_until_goal: false,
+            direct_when_clear: false,
         }
     }
 }
@@ -272,6 +277,9 @@ impl PolicyArgs {
         if self.collision_until_goal {
             name.push_str("_untilgoal");
         }
+        if self.direct_when_clear {
+            name.push_str("_direct");
+        }
         if self.nav_params.is_some() {
             name.push_str("_deployed");
         }
@@ -352,6 +360,9 @@ impl PreparedPolicy {
                 }
                 if a.collision_until_goal {
                     policy.set_collision_until_goal(true);
+                }
+                if a.direct_when_clear {
+                    policy.set_direct_when_clear(true);
                 }
                 policy.set_robot_limits(self.limits)?;
                 Ok(Box::new(policy))

@@ -175,6 +175,11 @@ impl LookaheadPolicy {
         self.engine.set_collision_until_goal(on);
     }
 
+    /// Sets [`super::LookaheadConfig::direct_when_clear`].
+    pub fn set_direct_when_clear(&mut self, on: bool) {
+        self.engine.set_direct_when_clear(on);
+    }
+
     /// Sets [`LookaheadConfig::robot_limits`] (the base's speed and acceleration limits).
     pub fn set_robot_limits(
         &mut self,
