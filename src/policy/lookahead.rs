@@ -474,40 +474,18 @@ impl Lookahead {
                 } else {
                     full_horizon
                 };
-                let margins = &self.margins;
                 // a step that reaches the goal ends the episode: nothing to hold
                 let contact = |scale: f64| {
                     if reached_goal {
-                        return f64::INFINITY;
-                    }
-                    let margin = |i: usize| scale * margins[i];
-                    let orca = if rolled {
-                        self.rollout
-                            .first_contact(&robot.position, &v, robot.radius, margin, horizon)
-                            .unwrap_or(f64::INFINITY)
-                    } else {
                         f64::INFINITY
-                    };
-                    if !straight {
-                        return orca;
+                    } else {
+                        self.held_contact(obs.humans, robot, v, scale, horizon, rolled, straight)
                     }
-                    obs.humans
-                        .iter()
-                        .enumerate()
-                        .filter_map(|(i, h)| {
-                            time_to_contact(
-                                &(h.position - robot.position),
-                                &(h.velocity - v),
-                                h.radius + robot.radius + margin(i),
-                                horizon,
-                            )
-                        })
-                        .fold(orca, f64::min)
                 };
-                self.contacts.push(contact(1.0));
-                if has_margin {
-                    self.plain_contacts.push(contact(0.0));
-                }
+                let with_margin = contact(1.0);
+                let plain = has_margin.then(|| contact(0.0));
+                self.contacts.push(with_margin);
+                self.plain_contacts.extend(plain);
             }
             if let Some(b) = &bound {
                 self.bounds.push(b.at(d_g, robot.v_pref, robot.radius));
@@ -539,30 +517,59 @@ impl Lookahead {
                 let v = self.velocities[i];
                 let speed = v.norm();
                 if speed > 1e-9 {
-                    // held until it passes the goal's nearest point
+                    // held until it passes the goal's nearest point; clear of the straight
+                    // paths whatever `collision_prediction` says
                     let until = (d_g / speed).max(dt);
-                    let margins = &self.margins;
-                    let clear_rolled = !rolled
-                        || self
-                            .rollout
-                            .first_contact(&robot.position, &v, robot.radius, |k| margins[k], until)
-                            .is_none();
-                    let clear_straight = obs.humans.iter().enumerate().all(|(k, h)| {
-                        time_to_contact(
-                            &(h.position - robot.position),
-                            &(h.velocity - v),
-                            h.radius + robot.radius + margins[k],
-                            until,
-                        )
-                        .is_none()
-                    });
-                    if clear_rolled && clear_straight {
+                    let clear = self
+                        .held_contact(obs.humans, robot, v, 1.0, until, rolled, true)
+                        .is_infinite();
+                    if clear {
                         self.direct = Some(i);
                     }
                 }
             }
         }
         Ok(())
+    }
+
+    /// First contact within `horizon` of the robot's disc held at `v`, s (∞: none): against
+    /// the humans' rolled-out paths (`rolled`, the last [`crowd_rollout::CrowdRollout::run`])
+    /// and their straight lines (`straight`), each human's disc inflated by `scale` × its
+    /// margin of this decision.
+    #[allow(clippy::too_many_arguments)]
+    fn held_contact(
+        &self,
+        humans: &[ObservableState],
+        robot: &AgentState,
+        v: Vec2,
+        scale: f64,
+        horizon: f64,
+        rolled: bool,
+        straight: bool,
+    ) -> f64 {
+        let margin = |i: usize| scale * self.margins[i];
+        let orca = if rolled {
+            self.rollout
+                .first_contact(&robot.position, &v, robot.radius, margin, horizon)
+                .unwrap_or(f64::INFINITY)
+        } else {
+            f64::INFINITY
+        };
+        if !straight {
+            return orca;
+        }
+        humans
+            .iter()
+            .enumerate()
+            .filter_map(|(i, h)| {
+                time_to_contact(
+                    &(h.position - robot.position),
+                    &(h.velocity - v),
+                    h.radius + robot.radius + margin(i),
+                    horizon,
+                )
+            })
+            .fold(orca, f64::min)
     }
 
     /// The whole lookahead: [`Lookahead::prepare`], one batched no-grad forward of `net`, the
@@ -897,12 +904,7 @@ mod tests {
             velocity: Vec2::zeros(),
             radius: 0.3,
         }];
-        let straight = ActionSpace::default()
-            .index_of(Action::Move {
-                heading: 4,
-                speed: 4,
-            })
-            .unwrap();
+        let straight = straight_up();
         let mut with = Lookahead::new(&LookaheadConfig::default()).unwrap();
         with.evaluate(&One, &obs(&r, &humans)).unwrap();
         let d = with.discount();
@@ -917,6 +919,16 @@ mod tests {
         assert_ne!(best, straight);
         // Non-terminal actions are scored as before.
         assert!((without.scores()[best] - with.scores()[best]).abs() < 1e-12);
+    }
+
+    /// The full-speed action along +y (straight at a goal up the y axis).
+    fn straight_up() -> usize {
+        ActionSpace::default()
+            .index_of(Action::Move {
+                heading: 4,
+                speed: 4,
+            })
+            .unwrap()
     }
 
     /// A network whose values grow away from the goal (an extrapolation, V = d_g) drives the
@@ -939,12 +951,7 @@ mod tests {
         // 3 m ahead, walking at the robot at 1 m/s: held at 1 m/s, the straight action touches
         // (gap 3 − 0.6 closing at 2 m/s) after 1.2 s
         let humans = [crate::testutil::human((0.0, 3.0), (0.0, -1.0))];
-        let straight = ActionSpace::default()
-            .index_of(Action::Move {
-                heading: 4,
-                speed: 4,
-            })
-            .unwrap();
+        let straight = straight_up();
         let with = |horizon: f64| {
             let mut l = Lookahead::new(&LookaheadConfig {
                 collision_horizon: horizon,
@@ -990,12 +997,7 @@ mod tests {
     #[test]
     fn the_rolled_out_crowd_rules_out_a_step_into_a_swerving_human() {
         let r = robot((0.0, 10.0));
-        let straight = ActionSpace::default()
-            .index_of(Action::Move {
-                heading: 4,
-                speed: 4,
-            })
-            .unwrap();
+        let straight = straight_up();
         let humans = [
             crate::testutil::human((0.75, 4.0), (0.0, -1.0)),
             crate::testutil::human((0.85, -1.0), (0.0, 1.0)),
@@ -1030,12 +1032,7 @@ mod tests {
         // the discs (radii sum 0.6 m) never touch; with a 0.2 m margin the straight action
         // comes within 0.8 m when 3 − 2t = √(0.8² − 0.7²), t ≈ 1.31 s
         let humans = [crate::testutil::human((0.7, 3.0), (0.0, -1.0))];
-        let straight = ActionSpace::default()
-            .index_of(Action::Move {
-                heading: 4,
-                speed: 4,
-            })
-            .unwrap();
+        let straight = straight_up();
         let with = |margin: f64| {
             let mut l = Lookahead::new(&LookaheadConfig {
                 collision_horizon: 1.5,
@@ -1065,12 +1062,7 @@ mod tests {
     #[test]
     fn the_margin_shrinks_with_the_humans_speed() {
         let r = robot((0.0, 10.0));
-        let straight = ActionSpace::default()
-            .index_of(Action::Move {
-                heading: 4,
-                speed: 4,
-            })
-            .unwrap();
+        let straight = straight_up();
         let contact = |human: ObservableState, full_speed: f64| {
             let mut l = Lookahead::new(&LookaheadConfig {
                 collision_horizon: 4.0,
@@ -1108,12 +1100,7 @@ mod tests {
     #[test]
     fn the_collision_check_ends_where_the_goal_is_reached() {
         let r = robot((0.0, 2.0));
-        let straight = ActionSpace::default()
-            .index_of(Action::Move {
-                heading: 4,
-                speed: 4,
-            })
-            .unwrap();
+        let straight = straight_up();
         // crossing the line 3 m ahead, 1 m beyond the goal, arriving there after 3 s: the held
         // straight action (1 m/s) would meet it after ≈ 2.6 s, long after reaching the goal
         // at 1.7 s (within the robot's radius)
@@ -1161,12 +1148,7 @@ mod tests {
             }
         }
         let r = robot((0.0, 10.0));
-        let straight = ActionSpace::default()
-            .index_of(Action::Move {
-                heading: 4,
-                speed: 4,
-            })
-            .unwrap();
+        let straight = straight_up();
         let decide = |humans: &[ObservableState], direct: bool| {
             let mut l = Lookahead::new(&LookaheadConfig {
                 collision_horizon: 1.5,
