@@ -35,3 +35,9 @@ mod fuzz;
 // Missing, corrupt and wrong model and bag files at the command line (camrl eval/sim/replay, camrl_nav): status 2, the file named, no panic, bounded time.
 #[cfg(feature = "ros")]
 mod cli_bad_files;
+// `camrl load`: a camrl_nav process under humans at 20 Hz × 10, 1 kHz × 100 and 30 Hz × 1 000 over loopback DDS: keeps deciding within limits, accounts for its inputs, bounded memory, clean SIGTERM.
+#[cfg(feature = "ros")]
+mod load;
+// Faults with the real processes: camrl_crowd_sim killed (SIGKILL) and restarted mid-episode, then stopped with SIGTERM: camrl_nav stops the robot within input_timeout and recovers; the bags are cleanly truncated or complete, no half report.
+#[cfg(feature = "ros")]
+mod process_faults;

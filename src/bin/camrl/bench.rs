@@ -69,23 +69,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
     let load_start = LoadAvg::read();
     let machine = Machine::measure();
     println!("{}", machine.line());
-    let load_line = |when: &str, load: &Option<LoadAvg>| match load {
-        Some(l) => {
-            println!(
-                "load average at {when}: {:.2} {:.2} {:.2} ({} CPUs)",
-                l.one, l.five, l.fifteen, machine.logical_cpus
-            );
-            if l.loaded(machine.logical_cpus) {
-                println!(
-                    "WARNING: 1-minute load {:.2} at {when} exceeds 0.5 per CPU ({} CPUs): \
-                     figures taken under load are not comparable",
-                    l.one, machine.logical_cpus
-                );
-            }
-        }
-        None => println!("load average at {when}: unknown (no /proc/loadavg)"),
-    };
-    load_line("start", &load_start);
+    print_load_average("start", &load_start, machine.logical_cpus);
     let mut table = Table::default();
     table.header();
     for &n in &a.sim_humans {
@@ -228,7 +212,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         }
     }
     let load_end = LoadAvg::read();
-    load_line("end", &load_end);
+    print_load_average("end", &load_end, machine.logical_cpus);
     if let Some(path) = &a.json {
         let loaded = [&load_start, &load_end]
             .iter()
@@ -359,9 +343,37 @@ fn sgemm_gflops(n: i64, tries: usize) -> f64 {
     2.0 * (n * n * n) as f64 / best / 1e9
 }
 
+/// Prints the load average at `when`, with a warning when figures taken now would be
+/// taken under load.
+pub(crate) fn print_load_average(when: &str, load: &Option<LoadAvg>, cpus: usize) {
+    match load {
+        Some(l) => {
+            println!(
+                "load average at {when}: {:.2} {:.2} {:.2} ({cpus} CPUs)",
+                l.one, l.five, l.fifteen
+            );
+            if l.loaded(cpus) {
+                println!(
+                    "WARNING: 1-minute load {:.2} at {when} exceeds 0.5 per CPU ({cpus} CPUs): \
+                     figures taken under load are not comparable",
+                    l.one
+                );
+            }
+        }
+        None => println!("load average at {when}: unknown (no /proc/loadavg)"),
+    }
+}
+
+/// The number of `processor` entries of /proc/cpuinfo (0: unknown).
+pub(crate) fn logical_cpus() -> usize {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .map(|t| parse_cpuinfo(&t).1)
+        .unwrap_or(0)
+}
+
 /// The load average of /proc/loadavg.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-struct LoadAvg {
+pub(crate) struct LoadAvg {
     one: f64,
     five: f64,
     fifteen: f64,
@@ -378,7 +390,7 @@ fn parse_loadavg(text: &str) -> Option<LoadAvg> {
 }
 
 impl LoadAvg {
-    fn read() -> Option<LoadAvg> {
+    pub(crate) fn read() -> Option<LoadAvg> {
         parse_loadavg(&std::fs::read_to_string("/proc/loadavg").ok()?)
     }
 
@@ -817,7 +829,8 @@ fn training_throughput() -> Result<(f64, f64, f64)> {
     Ok((demos, rl_ep, epoch_s))
 }
 
-fn percentile(samples: &mut [f64], q: f64) -> f64 {
+/// The `q` quantile of `samples` (nearest rank; sorts them).
+pub(crate) fn percentile(samples: &mut [f64], q: f64) -> f64 {
     samples.sort_by(|a, b| a.total_cmp(b));
     let i = ((samples.len() as f64 - 1.0) * q).round() as usize;
     samples[i.min(samples.len().saturating_sub(1))]

@@ -1,4 +1,4 @@
-//! The `camrl` command line: simulate, evaluate, train, compare, plot and benchmark.
+//! The `camrl` command line: simulate, evaluate, train, compare, plot, benchmark and load-test.
 //!
 //! Each subcommand lives in its own file; this one only parses arguments, installs the logger
 //! and maps errors to exit codes (`{:#}` prints the whole chain).
@@ -7,6 +7,8 @@ mod bench;
 mod common;
 mod compare_cmd;
 mod eval_cmd;
+#[cfg(feature = "ros")]
+mod load_cmd;
 mod plot_cmd;
 #[cfg(feature = "ros")]
 mod replay_cmd;
@@ -46,10 +48,17 @@ enum Command {
     /// Replay a bag through the navigation core with a policy and compare with its cmd_vel.
     #[cfg(feature = "ros")]
     Replay(replay_cmd::ReplayArgs),
+    /// Drive a camrl_nav process with humans messages at a rate and crowd size (loopback DDS):
+    /// achieved control period, memory, drops.
+    #[cfg(feature = "ros")]
+    Load(load_cmd::LoadArgs),
 }
 
 fn main() {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info")).init();
+    env_logger::Builder::from_env(
+        env_logger::Env::default().default_filter_or("info,rustdds=warn,ros2_client=warn"),
+    )
+    .init();
     let cli = Cli::parse();
     // Parallelism is ours (one episode or one learner per core); libtorch's own intra-op
     // threads would oversubscribe the cores and spin.
@@ -64,6 +73,8 @@ fn main() {
         Command::RecordSim(a) => replay_cmd::run_record(a),
         #[cfg(feature = "ros")]
         Command::Replay(a) => replay_cmd::run_replay(a),
+        #[cfg(feature = "ros")]
+        Command::Load(a) => load_cmd::run(a),
         Command::Compare(a) => compare_cmd::run(a),
         Command::Reproduce(a) => reproduce_cmd::run(a),
     };

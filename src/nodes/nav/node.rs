@@ -43,7 +43,7 @@
 //! publish), `param_updates.rs` (`ros2 param set`) and `lifecycle.rs` (managed-node
 //! transitions).
 
-use std::sync::atomic::{AtomicBool, AtomicU64};
+use std::sync::atomic::AtomicBool;
 use std::sync::mpsc::{sync_channel, SyncSender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -58,7 +58,8 @@ use super::param_updates::parameter_action;
 use super::params::InputFormat;
 use super::setup::{build_policy, NavNodeError, NavNodeSetup};
 use super::subscriptions::{
-    goal_event, humans_event, odom_event, people_event, tf_event, tf_static_event, Inputs, Stream,
+    goal_event, humans_event, odom_event, people_event, tf_event, tf_static_event, InputCounts,
+    Inputs, Stream,
 };
 use crate::nav::{InputKind, Navigator};
 use crate::ros::lifecycle::{LifecycleMachine, LifecycleServer};
@@ -158,10 +159,10 @@ impl NavNode {
             create_publisher::<DiagnosticArray>(&mut node, &topics.diagnostics, &qos::RELIABLE)?;
         let clock = RosClock::new(config.use_sim_time);
         let epoch = Instant::now();
-        let dropped = Arc::new(AtomicU64::new(0));
+        let counts = Arc::new(InputCounts::default());
         let inputs = Inputs {
             tx: tx.clone(),
-            dropped: Arc::clone(&dropped),
+            counts: Arc::clone(&counts),
             epoch,
             odom_frame: config.odom_frame.clone(),
             base_frame: config.base_frame.clone(),
@@ -271,7 +272,7 @@ impl NavNode {
             status_name: format!("{}: navigation", setup.identity.name()),
             fqn: setup.identity.fully_qualified_name(),
         };
-        let control = Control::new(nav, config, outputs, clock, epoch, identity, dropped);
+        let control = Control::new(nav, config, outputs, clock, epoch, identity, counts);
         let control = std::thread::Builder::new()
             .name("camrl_nav control".into())
             .spawn(move || control.run(rx))?;

@@ -25,11 +25,20 @@ use crate::ros::msgs::nav_msgs::Odometry;
 use crate::ros::msgs::people_msgs::People;
 use crate::ros::msgs::tf2_msgs::TFMessage;
 
+/// Messages the subscription tasks took from DDS, and those of them a full queue dropped:
+/// shared with the control thread, which reports both in `/diagnostics` (what a reader's
+/// keep-last history overwrote before a task took it is neither: sent − received).
+#[derive(Debug, Default)]
+pub(super) struct InputCounts {
+    pub(super) received: AtomicU64,
+    pub(super) dropped: AtomicU64,
+}
+
 /// What every subscription task shares.
 #[derive(Clone)]
 pub(super) struct Inputs {
     pub(super) tx: SyncSender<Event>,
-    pub(super) dropped: Arc<AtomicU64>,
+    pub(super) counts: Arc<InputCounts>,
     pub(super) epoch: Instant,
     pub(super) odom_frame: String,
     pub(super) base_frame: String,
@@ -64,6 +73,9 @@ impl Inputs {
         loop {
             let taken = sub.async_take().await;
             let received = self.epoch.elapsed().as_secs_f64();
+            if !matches!(taken, Err(ReadError::Closed)) {
+                self.counts.received.fetch_add(1, Ordering::Relaxed);
+            }
             let event = match taken {
                 Ok((msg, _info)) => convert(&self, msg, received),
                 Err(ReadError::Closed) => return,
@@ -93,7 +105,7 @@ impl Inputs {
             match self.tx.try_send(event) {
                 Ok(()) => {}
                 Err(TrySendError::Full(_)) => {
-                    self.dropped.fetch_add(1, Ordering::Relaxed);
+                    self.counts.dropped.fetch_add(1, Ordering::Relaxed);
                     if let Some(n) = throttle.allow("queue_full") {
                         log::warn!(
                             "camrl_nav: control thread behind, {stream} message dropped ({n} more suppressed)"

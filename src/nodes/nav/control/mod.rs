@@ -42,7 +42,6 @@ mod events;
 mod publish;
 mod status;
 
-use std::sync::atomic::AtomicU64;
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -52,6 +51,7 @@ use super::lifecycle::Gate;
 use super::navigate_action::GoalEnd;
 use super::params::NavNodeConfig;
 use super::schedule::{Lockstep, TimerSchedule};
+use super::subscriptions::InputCounts;
 use super::throttle::{LogThrottle, LOG_PERIOD};
 use crate::nav::{Command, HumanTrack, InputKind, NavTime, Navigator, OdomInput, TickAction};
 use crate::ros::{RosClock, TfBuffer};
@@ -74,7 +74,8 @@ pub(super) struct Control {
     clock: RosClock,
     epoch: Instant,
     identity: Identity,
-    dropped: Arc<AtomicU64>,
+    /// Messages the subscription tasks took and dropped (`subscriptions.rs`).
+    counts: Arc<InputCounts>,
     humans: Vec<HumanTrack>,
     humans_received: Option<f64>,
     odom: Option<OdomInput>,
@@ -130,7 +131,7 @@ impl Control {
         clock: RosClock,
         epoch: Instant,
         identity: Identity,
-        dropped: Arc<AtomicU64>,
+        counts: Arc<InputCounts>,
     ) -> Self {
         let commands_enabled = config.autostart;
         Control {
@@ -140,7 +141,7 @@ impl Control {
             clock,
             epoch,
             identity,
-            dropped,
+            counts,
             humans: Vec::new(),
             humans_received: None,
             odom: None,

@@ -125,8 +125,12 @@ impl Control {
                 self.counters.dropped_tracks.occluded.to_string(),
             ),
             kv(
+                "received_messages",
+                self.counts.received.load(Ordering::Relaxed).to_string(),
+            ),
+            kv(
                 "dropped_messages",
-                self.dropped.load(Ordering::Relaxed).to_string(),
+                self.counts.dropped.load(Ordering::Relaxed).to_string(),
             ),
             kv(
                 "cmd_vel_subscribers",
