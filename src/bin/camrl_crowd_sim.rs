@@ -6,11 +6,12 @@
 //! ```
 //!
 //! [`startup::start`] parses the arguments and parameters and installs the logger; this file
-//! installs the Ctrl-C handler, builds the DDS context (loopback unless
+//! installs the SIGINT and SIGTERM handler, builds the DDS context (loopback unless
 //! `ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`), runs the episodes
 //! ([`camrl::nodes::crowd_sim::run_session`], which records a bag when `record_bag` is set),
 //! prints the metrics table and writes the report and plot. Exit codes: 0 all episodes ran,
-//! 1 error (e.g. the navigator died), 2 bad arguments or parameters, 130 interrupted.
+//! 1 error (e.g. the navigator died), 2 bad arguments or parameters, 130 interrupted (SIGINT or
+//! SIGTERM: the episode in progress ends, a bag being recorded is finished).
 
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -59,9 +59,19 @@ impl EvalReport {
                 reason: e.to_string(),
             })?;
         }
-        std::fs::write(path, text).map_err(|e| EvalError::Io {
-            path: path.display().to_string(),
+        // Written beside the target, then renamed over it: a process killed meanwhile leaves
+        // the previous file or none, never half a report.
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(".partial");
+        let tmp = std::path::PathBuf::from(tmp);
+        let io = |p: &Path, e: std::io::Error| EvalError::Io {
+            path: p.display().to_string(),
             reason: e.to_string(),
+        };
+        std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;
+        std::fs::rename(&tmp, path).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            io(path, e)
         })
     }
 

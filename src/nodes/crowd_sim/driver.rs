@@ -334,6 +334,13 @@ impl RobotPolicy for Driver<'_> {
     }
 
     fn act(&mut self, obs: &Observation<'_>) -> Result<crate::geometry::Vec2, PolicyError> {
+        // SIGINT/SIGTERM end the episode at the next step, whatever the mode: a navigator
+        // that answers every state would otherwise keep a lockstep run (and a free-running
+        // one always) going to the episode's end.
+        if self.stop.load(Ordering::Relaxed) {
+            self.failure = Some(SimNodeError::Interrupted);
+            return Err(PolicyError::Backend("interrupted".into()));
+        }
         let stamp = obs.time;
         let msgs = state_messages(
             obs.robot,
