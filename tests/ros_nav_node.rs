@@ -2,8 +2,9 @@
 //! (watchdog, goal, invalid input, stamped output, a model file, `people` input, names), the
 //! `camrl_nav` binary as a subprocess (`--ros-args`, parameter files, remapping, namespaces,
 //! error exits, SIGTERM), the managed-node lifecycle (`lifecycle.rs`, domain 120), the
-//! `navigate_to_pose` action (`navigate_action.rs`, domains 121–122), and the parameter
-//! docs. Domain ids 100–122, one per test; every
+//! `navigate_to_pose` action (`navigate_action.rs`, domains 121–122), faults (`faults.rs`,
+//! 140–142), the command property under random input sequences (`live_property.rs`, 143),
+//! and the parameter docs. Domain ids 100–143, one per test; every
 //! wait is bounded (≤ 10 s). Run inside a loopback-only network namespace (DESIGN §8).
 //!
 //! `policy: orca` keeps these tests independent of a trained model; one test writes a tiny
@@ -13,6 +14,7 @@ mod binary;
 mod faults;
 mod harness;
 mod lifecycle;
+mod live_property;
 mod navigate_action;
 
 use std::time::{Duration, Instant};
