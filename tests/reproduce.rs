@@ -1,7 +1,7 @@
 //! `camrl reproduce` end to end on a tiny budget with the shipped models: every method's row in
 //! Tables 3–4, the rows as deployed (CAM-RL and the oracle within the node's limits) and with
-//! humans that react to the robot (`--add-visible`, no oracle there), and Table 5's Wilcoxon
-//! sections.
+//! humans that react to the robot (`--add-visible`, no oracle there), Table 5's Wilcoxon
+//! sections, and the 5-human model's rows (`cam_rl_5h`) in Table 4 alone.
 
 use std::path::Path;
 use std::process::Command;
@@ -82,5 +82,30 @@ fn reproduce_writes_every_row_deployed_and_visible_included() {
             assert!(f.is_file(), "missing {}", f.display());
         }
     }
+    // The 5-human model (models/cam_rl_5h.safetensors): its rows in Table 4 only.
+    let table3 = tables
+        .split("## Table 4")
+        .next()
+        .expect("text before Table 4");
+    let table4 = tables
+        .split("## Table 4")
+        .nth(1)
+        .and_then(|t| t.split("## Table 5").next())
+        .expect("Table 4");
+    for name in ["cam_rl_5h", "cam_rl_5h_deployed", "cam_rl_5h_visible"] {
+        let line = format!("| {name} |");
+        assert!(
+            table4.contains(&line),
+            "no `{name}` row in Table 4:\n{tables}"
+        );
+        assert!(!table3.contains(&line), "`{name}` in Table 3:\n{tables}");
+        for world in ["circle_5h", "square_5h"] {
+            assert!(out.join(format!("{name}_{world}.json")).is_file());
+        }
+        for world in ["circle_10h", "square_10h"] {
+            assert!(!out.join(format!("{name}_{world}.json")).exists());
+        }
+    }
+    assert!(!out.join("fig5_cam_rl_5h.png").exists());
     let _ = std::fs::remove_dir_all(&out);
 }

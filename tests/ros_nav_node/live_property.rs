@@ -8,6 +8,7 @@
 //!   was moving, a zero within `input_timeout` + one period (+ slack), and nothing but that
 //!   zero after it;
 //! - in a valid segment of ≥ 1 s, commands again (the node recovers).
+//!
 //! Segments with finite but absurd values (odometry twist 1e300, humans at 1e9 m) only need
 //! the first property. The sequences come from a fixed seed, so a failure names one that
 //! reproduces (`CAMRL_LIVE_SEED` picks another).

@@ -375,6 +375,11 @@ impl PreparedPolicy {
     pub fn display_name(&self) -> String {
         self.args.display_name()
     }
+
+    /// The policy's name (`cam_rl`, `orca`, …), without the suffixes of [`Self::display_name`].
+    pub fn policy_name(&self) -> &str {
+        &self.args.policy
+    }
 }
 
 /// camrl_nav's navigation configuration from a node parameter file, as the node reads it

@@ -2,8 +2,10 @@
 //!
 //! 1. methods: `orca` always, the `oracle` reference (robot invisible only: it plans through
 //!    the humans' known future, "what any policy could achieve here"), and `cadrl`, `lstm_rl`, `sarl`, `cam_rl` where
-//!    `DIR/<name>.safetensors` exists (a missing one is skipped with a loud warning); every
-//!    policy is built once up front so that a broken model file fails before any evaluation;
+//!    `DIR/<name>.safetensors` exists (a missing one is skipped with a loud warning), and
+//!    `<name>_5h` rows in Table 4 where a model trained for that crowd size,
+//!    `DIR/<name>_5h.safetensors`, exists (the "5-human models"); every policy is
+//!    built once up front so that a broken model file fails before any evaluation;
 //! 2. worlds: Table 3 = circle and square crossing with 10 humans (the models were trained on
 //!    circle crossing with 10 humans), Table 4 = the same with 5 humans; `--cases` test cases
 //!    each (seeds 1000 + i, the paper: 500);
@@ -109,17 +111,17 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     let (methods, skipped) = methods(&a)?;
     // Every model file is read once; fail early if one cannot make a policy.
     let mut prepared = Vec::with_capacity(methods.len());
-    for p in &methods {
+    for (p, humans) in &methods {
         let policy = p
             .prepare(&sim)
             .with_context(|| format!("building `{}`", p.policy))?;
         policy
             .build()
             .with_context(|| format!("building `{}`", p.policy))?;
-        prepared.push(policy);
+        prepared.push(Method::new(policy, *humans));
     }
     let methods = prepared;
-    let names: Vec<String> = methods.iter().map(PreparedPolicy::display_name).collect();
+    let names: Vec<&str> = methods.iter().map(|m| m.name.as_str()).collect();
     log::info!(
         "reproduce: methods {names:?}, {} cases per world, preset {}, output {}",
         a.cases,
@@ -139,17 +141,21 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         first_case: 0,
         cases: a.cases,
     };
-    let deployed = |p: &PreparedPolicy| p.display_name().ends_with(DEPLOYED);
+    let deployed = |m: &Method| m.name.ends_with(DEPLOYED);
     let mut reports: Vec<EvalReport> = Vec::new();
     let mut later = Vec::new();
     for (w, &(_, kind, humans)) in WORLDS.iter().enumerate() {
-        for p in &methods {
-            if deployed(p) && w > 0 {
-                later.push((kind, humans, p));
+        for m in methods.iter().filter(|m| m.runs_in(humans)) {
+            if deployed(m) && w > 0 {
+                later.push((kind, humans, m));
                 continue;
             }
-            let name = p.display_name();
-            reports.push(report_for(&a, &spec(&sim, kind, humans), p, &name)?);
+            reports.push(report_for(
+                &a,
+                &spec(&sim, kind, humans),
+                &m.policy,
+                &m.name,
+            )?);
         }
     }
     if a.add_visible {
@@ -158,18 +164,27 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             ..sim.clone()
         };
         for &(_, kind, humans) in &WORLDS {
-            for p in methods
+            for m in methods
                 .iter()
-                .filter(|p| !p.display_name().starts_with(ORACLE) && !deployed(p))
+                .filter(|m| m.runs_in(humans) && !m.name.starts_with(ORACLE) && !deployed(m))
             {
-                let name = format!("{}{VISIBLE}", p.display_name());
-                reports.push(report_for(&a, &spec(&visible, kind, humans), p, &name)?);
+                let name = format!("{}{VISIBLE}", m.name);
+                reports.push(report_for(
+                    &a,
+                    &spec(&visible, kind, humans),
+                    &m.policy,
+                    &name,
+                )?);
             }
         }
     }
-    for (kind, humans, p) in later {
-        let name = p.display_name();
-        reports.push(report_for(&a, &spec(&sim, kind, humans), p, &name)?);
+    for (kind, humans, m) in later {
+        reports.push(report_for(
+            &a,
+            &spec(&sim, kind, humans),
+            &m.policy,
+            &m.name,
+        )?);
     }
     // World order, then plain, as deployed, visible (stable: method order kept within).
     reports.sort_by_key(|r| {
@@ -211,8 +226,51 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     Ok(())
 }
 
-/// The methods to run (ORCA first) and the learned ones skipped for want of a model file.
-fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
+/// A row of the matrix: a prepared policy, the name its reports carry, and the one crowd
+/// size it runs in when its model was trained for that size (`<name>_<n>h.safetensors`).
+struct Method {
+    policy: PreparedPolicy,
+    name: String,
+    humans: Option<usize>,
+}
+
+impl Method {
+    /// `policy`'s row; a crowd-size model's name is `<policy>_<n>h` + the policy's suffixes
+    /// (`cam_rl_5h_deployed`).
+    fn new(policy: PreparedPolicy, humans: Option<usize>) -> Self {
+        let plain = policy.display_name();
+        let name = match humans {
+            Some(n) => {
+                let base = policy.policy_name();
+                let rest = plain.strip_prefix(base).unwrap_or("");
+                format!("{base}_{n}h{rest}")
+            }
+            None => plain,
+        };
+        Method {
+            policy,
+            name,
+            humans,
+        }
+    }
+
+    fn runs_in(&self, humans: usize) -> bool {
+        self.humans.is_none_or(|n| n == humans)
+    }
+}
+
+/// The crowd sizes of the matrix other than the training one (10): those a
+/// `<name>_<n>h.safetensors` model may be given for.
+fn other_crowd_sizes() -> Vec<usize> {
+    let mut sizes: Vec<usize> = WORLDS.iter().map(|w| w.2).filter(|&n| n != 10).collect();
+    sizes.dedup();
+    sizes
+}
+
+/// The methods to run (ORCA first), each with the crowd size it is limited to, and the
+/// learned ones skipped for want of a model file.
+#[allow(clippy::type_complexity)]
+fn methods(a: &ReproduceArgs) -> Result<(Vec<(PolicyArgs, Option<usize>)>, Vec<String>)> {
     if !a.models.is_dir() {
         anyhow::bail!("--models {} is not a folder", a.models.display());
     }
@@ -235,6 +293,7 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
         });
     }
     let mut skipped = Vec::new();
+    let mut sized = Vec::new();
     for name in LEARNED {
         let path = a.models.join(format!("{name}.safetensors"));
         if path.is_file() {
@@ -247,27 +306,52 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<PolicyArgs>, Vec<String>)> {
         } else {
             skipped.push(name.to_string());
         }
+        for n in other_crowd_sizes() {
+            let path = a.models.join(format!("{name}_{n}h.safetensors"));
+            if path.is_file() {
+                let args = PolicyArgs {
+                    policy: name.into(),
+                    model: Some(path),
+                    safety_space: a.orca_safety_space,
+                    ..PolicyArgs::default()
+                };
+                sized.push((args, Some(n)));
+            }
+        }
     }
+    let mut methods: Vec<(PolicyArgs, Option<usize>)> =
+        methods.into_iter().map(|m| (m, None)).collect();
+    methods.extend(sized);
     if a.forecast {
-        let learned: Vec<PolicyArgs> = methods
+        let learned: Vec<_> = methods
             .iter()
-            .filter(|m| m.model.is_some())
+            .filter(|(m, _)| m.model.is_some())
             .cloned()
             .collect();
-        methods.extend(learned.into_iter().map(|m| PolicyArgs {
-            forecast: true,
-            ..m
+        methods.extend(learned.into_iter().map(|(m, n)| {
+            (
+                PolicyArgs {
+                    forecast: true,
+                    ..m
+                },
+                n,
+            )
         }));
     }
     if let Some(file) = &a.nav_params {
-        let deployed: Vec<PolicyArgs> = methods
+        let deployed: Vec<_> = methods
             .iter()
-            .filter(|m| m.policy == PROPOSED || m.policy == ORACLE)
+            .filter(|(m, _)| m.policy == PROPOSED || m.policy == ORACLE)
             .cloned()
             .collect();
-        methods.extend(deployed.into_iter().map(|m| PolicyArgs {
-            nav_params: Some(file.clone()),
-            ..m
+        methods.extend(deployed.into_iter().map(|(m, n)| {
+            (
+                PolicyArgs {
+                    nav_params: Some(file.clone()),
+                    ..m
+                },
+                n,
+            )
         }));
     }
     warn_skipped(&skipped, &a.models);
@@ -429,17 +513,13 @@ fn tables(a: &ReproduceArgs, reports: &[EvalReport], skipped: &[String]) -> Resu
 }
 
 /// Runs test case `a.case` of circle crossing with 10 humans with every method and plots it.
-fn fig5(
-    a: &ReproduceArgs,
-    sim: &SimConfig,
-    methods: &[PreparedPolicy],
-) -> Result<Vec<(String, PathBuf)>> {
+fn fig5(a: &ReproduceArgs, sim: &SimConfig, methods: &[Method]) -> Result<Vec<(String, PathBuf)>> {
     let seed = case_seed(Phase::Test, a.case);
     let mut out = Vec::new();
-    for p in methods {
-        let name = p.display_name();
+    for m in methods.iter().filter(|m| m.runs_in(10)) {
+        let name = m.name.clone();
         let mut world = scenario::generate(ScenarioKind::Circle, sim, 10, seed);
-        let mut policy = p.build()?;
+        let mut policy = m.policy.build()?;
         let (rec, traj) = run_episode(&mut world, sim, policy.as_mut(), a.case, seed, true)
             .with_context(|| format!("{name} on case {}", a.case))?;
         let traj = traj.context("run_episode returned no trajectory although asked for one")?;
