@@ -1,6 +1,6 @@
 //! Fuzzing on stable, in the test command: every decoder and file reader a user or a peer
 //! can feed — the CDR of each type `camrl_nav` and `camrl_crowd_sim` subscribe to, parameter
-//! files and `--ros-args`, bags (MCAP and `metadata.yaml`), model files — runs over its
+//! files and `--ros-args`, bags (MCAP, `metadata.yaml`, sqlite3 `.db3` plain and zstd-compressed), model files — runs over its
 //! committed corpus (`tests/data/fuzz/<target>/`) and then a bounded, seeded mutation loop
 //! (`fuzz/mutate.rs`). A panic or an unclear error fails the test and writes the input out
 //! (`fuzz/runner.rs`); commit it as `regression_*.bin` in the target's corpus after the fix.
@@ -12,6 +12,7 @@
 //! The long run behind `docs/reliability.md` (counts printed and written as JSON to
 //! `$CAMRL_FUZZ_REPORT`, default `target/…/fuzz-report.json`):
 //! `CAMRL_FUZZ_SECONDS=150 nice -n 10 cargo test --release --test integration fuzz::long_run -- --ignored --nocapture`
+//! (`CAMRL_FUZZ_TARGETS=bag_sqlite,bag_zstd`: only those targets).
 
 mod corpus;
 mod mutate;
@@ -159,6 +160,16 @@ fn bag_metadata() {
 }
 
 #[test]
+fn bag_sqlite() {
+    check("bag_sqlite");
+}
+
+#[test]
+fn bag_zstd() {
+    check("bag_zstd");
+}
+
+#[test]
 fn model_file() {
     check("model_file");
 }
@@ -237,7 +248,14 @@ fn long_run() {
     let mut failures = Vec::new();
     println!("| target | seeds | executions | accepted | rejected | findings | seconds |");
     println!("|---|---|---|---|---|---|---|");
-    for t in targets::all() {
+    // `CAMRL_FUZZ_TARGETS=a,b`: only these targets (default: every one).
+    let only: Option<Vec<String>> = std::env::var("CAMRL_FUZZ_TARGETS")
+        .ok()
+        .map(|v| v.split(',').map(|t| t.trim().to_string()).collect());
+    for t in targets::all()
+        .into_iter()
+        .filter(|t| only.as_ref().is_none_or(|o| o.iter().any(|n| n == t.name)))
+    {
         let corpus = seeds(t.name);
         let stats = fuzz(t, &corpus, budget);
         println!(

@@ -586,6 +586,60 @@ fn bag_seeds() -> Vec<TargetSeeds> {
     vec![("bag_mcap", mcap), ("bag_metadata", metadata)]
 }
 
+/// Bags rosbags wrote (`scripts/write_bag.py`, the test venv's Python): sqlite3 storage of
+/// metadata versions 9 and 8, and zstd file compression; each with cut and garbage variants.
+fn sqlite_seeds() -> Vec<TargetSeeds> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let python = root.join(".venv/bin/python");
+    assert!(
+        python.exists(),
+        "{} is missing: run scripts/setup.sh to write the sqlite3 seeds",
+        python.display()
+    );
+    let tmp = tempfile::tempdir().unwrap_or_else(|e| panic!("no temp dir: {e}"));
+    let write = |name: &str, compression: &str, version: &str, ext: &str| -> Vec<u8> {
+        let out = tmp.path().join(name);
+        let status = std::process::Command::new(&python)
+            .arg(root.join("scripts/write_bag.py"))
+            .arg(&out)
+            .args(["--storage", "sqlite3", "--compression", compression])
+            .args(["--version", version])
+            .stdout(std::process::Stdio::null())
+            .status()
+            .unwrap_or_else(|e| panic!("write_bag.py: {e}"));
+        assert!(status.success(), "write_bag.py {name} failed");
+        let file = std::fs::read_dir(&out)
+            .unwrap_or_else(|e| panic!("{}: {e}", out.display()))
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .find(|p| p.to_string_lossy().ends_with(ext))
+            .unwrap_or_else(|| panic!("no *{ext} in {}", out.display()));
+        std::fs::read(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()))
+    };
+    let v9 = write("v9", "none", "9", ".db3");
+    let v8 = write("v8", "none", "8", ".db3");
+    let zstd = write("z9", "file", "9", ".db3.zstd");
+    let n = |s: &str| s.to_string();
+    let mut garbage = v9.clone();
+    for (i, b) in garbage.iter_mut().enumerate().skip(100) {
+        *b = (i as u8).wrapping_mul(37);
+    }
+    let sqlite = vec![
+        (n("valid_rosbags_v9.db3"), v9.clone()),
+        (n("valid_rosbags_v8.db3"), v8),
+        (n("edge_cut_half.db3"), v9[..v9.len() / 2].to_vec()),
+        (n("bad_garbage_after_header.db3"), garbage),
+        (n("bad_not_sqlite.db3"), b"not a database at all".to_vec()),
+    ];
+    let zstd_seeds = vec![
+        (n("valid_rosbags_v9.db3.zstd"), zstd.clone()),
+        (n("bad_cut_half.db3.zstd"), zstd[..zstd.len() / 2].to_vec()),
+        (n("bad_not_zstd.db3.zstd"), b"not a zstd frame".to_vec()),
+        (n("bad_plain_sqlite.db3.zstd"), v9),
+    ];
+    vec![("bag_sqlite", sqlite), ("bag_zstd", zstd_seeds)]
+}
+
 /// A tiny model of each architecture (small layers, so the header is most of the file).
 fn tiny_configs() -> Vec<(&'static str, NetConfig)> {
     vec![
@@ -756,6 +810,7 @@ fn all_seeds() -> Vec<TargetSeeds> {
     let mut all = cdr_seeds();
     all.extend(text_seeds());
     all.extend(bag_seeds());
+    all.extend(sqlite_seeds());
     all.extend(model_seeds());
     all
 }

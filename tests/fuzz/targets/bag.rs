@@ -1,7 +1,9 @@
 //! Bag targets: an MCAP storage file opened by `BagReader` (what `camrl replay FILE.mcap`
 //! does), every message decoded by schema name, and the bag replayed through the navigator
 //! (`nodes::nav::replay`, timer and lockstep, ORCA); and a `metadata.yaml` beside a valid
-//! MCAP file (what `camrl replay DIR` reads first). Properties: no panic, no hang (a replay
+//! MCAP file (what `camrl replay DIR` reads first); and rosbag2's other storage, a bare
+//! sqlite3 `.db3` file and a zstd-compressed one (`.db3.zstd`, rosbag2's per-file
+//! compression), seeded with bags rosbags wrote. Properties: no panic, no hang (a replay
 //! is bounded by what the bag holds); every rejection names the file; every replayed command
 //! is finite.
 
@@ -31,6 +33,29 @@ const MCAP_DICTIONARY: &[&[u8]] = &[
     b"ros2msg",
     b"zstd",
     b"lz4",
+    b"camrl_msgs/msg/TrackedHumanArray",
+    b"nav_msgs/msg/Odometry",
+];
+
+/// sqlite3's header and rosbag2's table and column names, zstd's frame magic, counts.
+const SQLITE_DICTIONARY: &[&[u8]] = &[
+    b"SQLite format 3\0",
+    b"CREATE TABLE",
+    b"messages",
+    b"topics",
+    b"metadata",
+    b"schema",
+    b"serialized_metadata",
+    b"offered_qos_profiles",
+    b"type_description_hash",
+    b"timestamp",
+    b"topic_id",
+    b"data",
+    &[0x28, 0xb5, 0x2f, 0xfd],
+    &[0xff, 0xff, 0xff, 0xff],
+    &[0x00, 0x00, 0x00, 0x00],
+    &[0x0d],
+    b"cdr",
     b"camrl_msgs/msg/TrackedHumanArray",
     b"nav_msgs/msg/Odometry",
 ];
@@ -68,11 +93,27 @@ pub const TARGETS: &[Target] = &[
         run: metadata,
         clear: clear_bag,
     },
+    Target {
+        name: "bag_sqlite",
+        dictionary: SQLITE_DICTIONARY,
+        run: sqlite,
+        clear: clear_bag,
+    },
+    Target {
+        name: "bag_zstd",
+        dictionary: SQLITE_DICTIONARY,
+        run: zstd_file,
+        clear: clear_bag,
+    },
 ];
 
-/// Bag errors name the file or folder (all in the scratch folder).
+/// Bag errors name the file or folder (all in the scratch folder), or the topic whose
+/// message is bad (every topic of the seeds).
 fn clear_bag(msg: &str) -> bool {
-    msg.contains("camrl_fuzz") || msg.contains("/humans") || msg.contains("/odom")
+    msg.contains("camrl_fuzz")
+        || ["/humans", "/odom", "/goal_pose", "/cmd_vel"]
+            .iter()
+            .any(|t| msg.contains(t))
 }
 
 /// Reads every message of the bag at `path`, then replays it twice (timer, lockstep).
@@ -145,4 +186,18 @@ fn metadata(bytes: &[u8]) -> Verdict {
     std::fs::write(dir.join("metadata.yaml"), bytes)
         .unwrap_or_else(|e| panic!("cannot write fuzz input: {e}"));
     read_and_replay(&dir, false)
+}
+
+/// A bare sqlite3 storage file (`camrl replay FILE.db3`).
+fn sqlite(bytes: &[u8]) -> Verdict {
+    let file = scratch("fuzz_0.db3");
+    std::fs::write(&file, bytes).unwrap_or_else(|e| panic!("cannot write fuzz input: {e}"));
+    read_and_replay(&file, false)
+}
+
+/// A zstd-compressed sqlite3 storage file (rosbag2's `compression_mode: file`).
+fn zstd_file(bytes: &[u8]) -> Verdict {
+    let file = scratch("fuzz_0.db3.zstd");
+    std::fs::write(&file, bytes).unwrap_or_else(|e| panic!("cannot write fuzz input: {e}"));
+    read_and_replay(&file, false)
 }

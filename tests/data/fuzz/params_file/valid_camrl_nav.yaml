@@ -14,8 +14,9 @@
     # Lockstep with a simulator: decide once per humans + odom pair with equal stamps.
     tick_on_input: false
     input_timeout: 0.5
-    # .inf keeps a goal that is sent once (RViz "2D Goal Pose").
-    goal_timeout: 0.5
+    # .inf: a goal sent once (RViz "2D Goal Pose") stays valid until reached or replaced;
+    # a finite value (s) for planners that re-publish their goal.
+    goal_timeout: .inf
 
     # Robot and humans (m, m/s).
     max_humans: 20
@@ -23,7 +24,10 @@
     robot_radius: 0.3
     v_pref: 1.0
     predict_humans: true
+    # Bad tracks (faster than max_human_speed, NaN, …) are dropped and counted.
     max_human_speed: 5.0
+    min_track_confidence: 0.0
+    drop_occluded_tracks: false
 
     # Command limits.
     max_speed: 1.0
@@ -34,6 +38,14 @@
     enable_stamped_cmd_vel: false
     odom_frame: odom
     base_frame: base_link
+    # Humans and goals in other frames go through /tf; a transform older than this stops.
+    transform_tolerance: 0.2
     publish_markers: true
     diagnostics_period: 1.0
+    # Managed node: false starts unconfigured (no cmd_vel until configure + activate, as
+    # nav2_lifecycle_manager does it; set its bond_timeout: 0.0).
+    autostart: true
+    # The nav2_msgs/NavigateToPose action server on navigate_to_pose; false (or a remap) when
+    # Nav2's bt_navigator serves the same name.
+    navigate_to_pose: true
     use_sim_time: false
