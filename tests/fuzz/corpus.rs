@@ -341,6 +341,66 @@ fn cdr_seeds() -> Vec<TargetSeeds> {
         ("cdr_clock", clock_seeds),
         ("cdr_twist", twist_seeds),
         ("cdr_twist_stamped", stamped_seeds),
+        ("cdr_tf_message", tf_seeds()),
+    ]
+}
+
+/// `/tf` and `/tf_static` messages: the robot's chain, a localisation correction, damage.
+fn tf_seeds() -> Vec<Seed> {
+    use camrl::ros::msgs::geometry_msgs::{Transform, TransformStamped};
+    use camrl::ros::msgs::tf2_msgs::TFMessage;
+    let n = |s: &str| s.to_string();
+    let edge =
+        |sec: i32, parent: &str, child: &str, x: f64, y: f64, q: Quaternion| TransformStamped {
+            header: header(sec, parent),
+            child_frame_id: child.into(),
+            transform: Transform {
+                translation: Vector3::new(x, y, 0.0),
+                rotation: q,
+            },
+        };
+    let yaw = Quaternion::from_yaw;
+    let tf = |transforms: Vec<TransformStamped>| cdr(&TFMessage { transforms });
+    let robot = tf(vec![edge(5, "odom", "base_link", 1.0, 2.0, yaw(0.5))]);
+    let chain = tf(vec![
+        edge(5, "map", "odom", 0.3, -0.2, yaw(0.1)),
+        edge(5, "odom", "base_link", 1.0, 2.0, yaw(0.5)),
+        edge(5, "base_link", "camera", 0.2, 0.0, yaw(0.0)),
+    ]);
+    let zero_q = Quaternion {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        w: 0.0,
+    };
+    vec![
+        (n("valid_odom_base_link.bin"), robot.clone()),
+        (n("valid_map_odom_base_camera.bin"), chain.clone()),
+        (n("bad_empty_message.bin"), tf(vec![])),
+        (
+            n("bad_nan_translation.bin"),
+            tf(vec![edge(5, "odom", "base_link", f64::NAN, 0.0, yaw(0.0))]),
+        ),
+        (
+            n("bad_zero_rotation.bin"),
+            tf(vec![edge(5, "odom", "base_link", 0.0, 0.0, zero_q)]),
+        ),
+        (
+            n("bad_self_loop.bin"),
+            tf(vec![edge(5, "odom", "odom", 1.0, 0.0, yaw(0.0))]),
+        ),
+        (
+            n("edge_huge_translation.bin"),
+            tf(vec![
+                edge(5, "map", "odom", 1e308, 1e308, yaw(0.0)),
+                edge(5, "odom", "base_link", 1e308, -1e308, yaw(3.0)),
+            ]),
+        ),
+        (n("bad_truncated.bin"), chain[..chain.len() - 7].to_vec()),
+        (
+            n("bad_xcdr2_header.bin"),
+            with_header(robot, [0x00, 0x07, 0x00, 0x00]),
+        ),
     ]
 }
 

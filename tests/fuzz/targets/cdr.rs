@@ -2,15 +2,20 @@
 //! by `camrl::ros::from_cdr` (the RustDDS CDR deserializer the subscriptions use, behind the
 //! same encapsulation-header check), and — when it decodes — taken further along the node's
 //! own input path: the frame check and conversion of `nodes/nav/inputs.rs`, the navigator
-//! (`set_*`, then one `tick` with ORCA), `RosClock::update`, or the simulator's
-//! `sim_command`. Properties: no panic; a rejection is a clear error; every command the tick
+//! (`set_*`, then one `tick` with ORCA), `RosClock::update`, the TF buffer (`/tf` and
+//! `/tf_static`: inserted, then humans and a goal in the message's frames brought into odom
+//! as `nodes/nav/frames.rs` does, and navigated), or the simulator's `sim_command`. Properties: no panic; a rejection is a clear error; every command the tick
 //! gives is finite and within `max_speed`, and it is the zero stop when the input was
 //! rejected.
 
 use camrl::geometry::Vec2;
+use camrl::nav::HumanTrack;
 use camrl::nav::{GoalInput, HumansInput, NavConfig, NavTime, Navigator, OdomInput, TickAction};
 use camrl::nodes::crowd_sim::sim_command;
-use camrl::nodes::nav::{check_frame, goal_input, humans_input, odom_input, people_input};
+use camrl::nodes::nav::{
+    check_frame, goal_input, goal_to_odom, humans_input, humans_to_odom, odom_input, people_input,
+    FramedGoal,
+};
 use camrl::nodes::{BASE_FRAME, ODOM_FRAME};
 use camrl::ros::msgs::builtin_interfaces::Time;
 use camrl::ros::msgs::camrl_msgs::TrackedHumanArray;
@@ -18,7 +23,8 @@ use camrl::ros::msgs::geometry_msgs::{PoseStamped, Twist, TwistStamped};
 use camrl::ros::msgs::nav_msgs::Odometry;
 use camrl::ros::msgs::people_msgs::People;
 use camrl::ros::msgs::rosgraph_msgs::Clock;
-use camrl::ros::{from_cdr, secs_from_time, RosClock, RosMessage};
+use camrl::ros::msgs::tf2_msgs::TFMessage;
+use camrl::ros::{from_cdr, secs_from_time, RosClock, RosMessage, TfBuffer};
 use camrl::sim::{OrcaParams, OrcaRobot};
 
 use crate::fuzz::runner::{Target, Verdict};
@@ -69,6 +75,12 @@ pub const TARGETS: &[Target] = &[
         clear: clear_cdr,
     },
     Target {
+        name: "cdr_tf_message",
+        dictionary: DICTIONARY,
+        run: tf_message,
+        clear: clear_cdr,
+    },
+    Target {
         name: "cdr_twist",
         dictionary: DICTIONARY,
         run: twist,
@@ -82,9 +94,13 @@ pub const TARGETS: &[Target] = &[
     },
 ];
 
-/// A decode error names CDR; a conversion error the frame; a navigator error the field.
+/// A decode error names CDR; a conversion error the frame; a TF error the transform; a
+/// navigator error the field.
 fn clear_cdr(msg: &str) -> bool {
-    msg.contains("CDR") || msg.contains("frame") || msg.contains("invalid input")
+    msg.contains("CDR")
+        || msg.contains("frame")
+        || msg.contains("transform")
+        || msg.contains("invalid input")
 }
 
 fn decode<T: RosMessage + serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Verdict> {
@@ -293,5 +309,95 @@ fn twist_stamped(bytes: &[u8]) -> Verdict {
             Verdict::Accepted
         }
         Err(v) => v,
+    }
+}
+
+/// `/tf` and `/tf_static`: the transforms go into a buffer (dynamic and static), then two
+/// humans and a goal in the frames the message names (other than odom) are brought into
+/// odom at its first stamp, as the control thread does, and navigated. Rejected when the
+/// buffer refused a transform (the node counts it) or nothing reached odom; accepted when
+/// every transform went in and something reached odom.
+fn tf_message(bytes: &[u8]) -> Verdict {
+    let msg: TFMessage = match decode(bytes) {
+        Ok(m) => m,
+        Err(v) => return v,
+    };
+    let mut refused = None;
+    let mut unavailable = None;
+    let mut reached = false;
+    let Some(first) = msg.transforms.first() else {
+        return Verdict::Rejected("no transform in the message: no frame reaches odom".into());
+    };
+    let stamp = secs_from_time(first.header.stamp);
+    let mut frames: Vec<&str> = msg
+        .transforms
+        .iter()
+        .flat_map(|t| [t.child_frame_id.as_str(), t.header.frame_id.as_str()])
+        .filter(|f| f.trim_start_matches('/') != ODOM_FRAME)
+        .collect();
+    frames.sort_unstable();
+    frames.dedup();
+    frames.truncate(4);
+    for is_static in [false, true] {
+        let mut tf = TfBuffer::new();
+        for e in tf.insert_msgs(&msg.transforms, is_static) {
+            refused.get_or_insert(e.to_string());
+        }
+        for &frame in &frames {
+            let humans = HumansInput {
+                stamp,
+                humans: vec![
+                    HumanTrack::at(1, Vec2::new(1.0, 2.0), Vec2::new(0.5, 0.0), stamp),
+                    HumanTrack::at(2, Vec2::new(-3.0, 0.5), Vec2::new(0.0, -0.4), stamp),
+                ],
+            };
+            match humans_to_odom(&tf, &humans, frame, ODOM_FRAME, 0.2) {
+                Ok(input) => {
+                    reached = true;
+                    let _ = navigate(Inputs {
+                        stamp,
+                        humans: Some(input),
+                        odom: None,
+                        goal: None,
+                    });
+                }
+                Err(e) => {
+                    unavailable.get_or_insert(e.to_string());
+                }
+            }
+            let goal = FramedGoal {
+                goal: GoalInput {
+                    stamp,
+                    x: 4.0,
+                    y: -1.0,
+                },
+                frame: frame.to_string(),
+                received: 0.0,
+            };
+            match goal_to_odom(&tf, &goal, ODOM_FRAME, stamp, 0.2) {
+                Ok(p) => {
+                    reached = true;
+                    let _ = navigate(Inputs {
+                        stamp,
+                        goal: Some(GoalInput {
+                            stamp,
+                            x: p.x,
+                            y: p.y,
+                        }),
+                        odom: None,
+                        humans: None,
+                    });
+                }
+                Err(e) => {
+                    unavailable.get_or_insert(e.to_string());
+                }
+            }
+        }
+    }
+    match (refused, reached, unavailable) {
+        (Some(e), _, _) => Verdict::Rejected(e),
+        (None, true, _) => Verdict::Accepted,
+        (None, false, Some(e)) => Verdict::Rejected(e),
+        (None, false, None) => Verdict::Rejected("no frame of the message reaches odom".into()),
     }
 }
