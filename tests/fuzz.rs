@@ -1,7 +1,7 @@
 //! Fuzzing on stable, in the test command: every decoder and file reader a user or a peer
 //! can feed — the CDR of each type `camrl_nav` and `camrl_crowd_sim` subscribe to (`/tf` and
-//! `/tf_static` included), parameter
-//! files and `--ros-args`, bags (MCAP, `metadata.yaml`, sqlite3 `.db3` plain and zstd-compressed), model files — runs over its
+//! `/tf_static` included), parameter files and `--ros-args`, bags (MCAP, `metadata.yaml`,
+//! sqlite3 `.db3` plain and zstd-compressed), model files — runs over its
 //! committed corpus (`tests/data/fuzz/<target>/`) and then a bounded, seeded mutation loop
 //! (`fuzz/mutate.rs`). A panic or an unclear error fails the test and writes the input out
 //! (`fuzz/runner.rs`); commit it as `regression_*.bin` in the target's corpus after the fix.
