@@ -17,15 +17,7 @@ cargo fetch --locked 2>/dev/null || cargo fetch
 
 inner=$(cat <<'EOS'
 set -euo pipefail
-ip link set lo up
-ip link set lo multicast on
-ip route add 224.0.0.0/4 dev lo 2>/dev/null || true
-if [ "$(ip -o link show | grep -vc ': lo:')" != "0" ]; then
-  echo "test.sh: refusing to run: an interface other than lo is visible" >&2
-  exit 1
-fi
 export CARGO_NET_OFFLINE=true
-export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export CYCLONEDDS_URI="file://$PWD/params/cyclone-loopback.xml"
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
@@ -35,8 +27,5 @@ echo "== cargo test (release profile)"
 cargo test --release "$@"
 EOS
 )
-if [ "$(id -u)" = "0" ]; then
-  exec unshare -n bash -c "$inner" bash "$@"
-else
-  exec unshare -rn bash -c "$inner" bash "$@"
-fi
+# Inside a loopback-only network namespace (scripts/loopback.sh).
+exec ./scripts/loopback.sh bash -c "$inner" bash "$@"

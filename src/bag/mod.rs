@@ -238,16 +238,20 @@ pub enum BagError {
         path: PathBuf,
     },
     /// A topic's type has no message mirror in camrl.
-    #[error("topic {topic}: no message mirror for type `{type_name}`")]
+    #[error("{}: topic {topic}: no message mirror for type `{type_name}`", path.display())]
     UnknownType {
+        /// The bag.
+        path: PathBuf,
         /// The topic.
         topic: String,
         /// Its type.
         type_name: String,
     },
     /// A topic's message encoding is not CDR.
-    #[error("topic {topic}: message encoding `{encoding}` is not cdr")]
+    #[error("{}: topic {topic}: message encoding `{encoding}` is not cdr", path.display())]
     Encoding {
+        /// The bag.
+        path: PathBuf,
         /// The topic.
         topic: String,
         /// Its encoding.

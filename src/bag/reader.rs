@@ -155,6 +155,7 @@ impl<'a> MessageView<'a> {
             Ok(())
         } else {
             Err(BagError::Encoding {
+                path: self.reader.path.clone(),
                 topic: self.topic().to_string(),
                 encoding: encoding.clone(),
             })
@@ -176,6 +177,7 @@ impl<'a> MessageView<'a> {
         match BagMessage::decode(self.type_name(), self.data()) {
             Some(result) => result.map_err(|e| self.decode_error(e)),
             None => Err(BagError::UnknownType {
+                path: self.reader.path.clone(),
                 topic: self.topic().to_string(),
                 type_name: self.type_name().to_string(),
             }),

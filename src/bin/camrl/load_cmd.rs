@@ -22,13 +22,15 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, ensure, Context, Result};
+use camrl::geometry::Vec2;
+use camrl::nodes::crowd_sim::{goal_msg, odometry_msg};
 use camrl::nodes::nav::NavNodeSetup;
+use camrl::nodes::{BASE_FRAME, ODOM_FRAME};
+use camrl::sim::AgentState;
 use camrl::ros::msgs::builtin_interfaces::Time;
 use camrl::ros::msgs::camrl_msgs::{TrackedHuman, TrackedHumanArray};
 use camrl::ros::msgs::diagnostic_msgs::DiagnosticArray;
-use camrl::ros::msgs::geometry_msgs::{
-    Point, Pose, PoseStamped, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3,
-};
+use camrl::ros::msgs::geometry_msgs::{Point, PoseStamped, Twist, Vector3};
 use camrl::ros::msgs::nav_msgs::Odometry;
 use camrl::ros::msgs::std_msgs::Header;
 use camrl::ros::{
@@ -346,29 +348,30 @@ fn crowd(n: usize, stamp: Time) -> TrackedHumanArray {
     }
 }
 
+/// The robot at rest at the origin facing +y, and its goal 12 m ahead (the simulator's
+/// message builders, so the node sees what `camrl_crowd_sim` would send).
 fn odometry(stamp: Time) -> Odometry {
-    Odometry {
-        header: Header::new(stamp, "odom"),
-        child_frame_id: "base_link".into(),
-        pose: PoseWithCovariance {
-            pose: Pose {
-                position: Point::new(0.0, 0.0, 0.0),
-                orientation: Quaternion::from_yaw(std::f64::consts::FRAC_PI_2),
-            },
-            covariance: [0.0; 36],
-        },
-        twist: TwistWithCovariance::default(),
-    }
+    let robot = AgentState {
+        position: Vec2::new(0.0, 0.0),
+        velocity: Vec2::new(0.0, 0.0),
+        radius: 0.3,
+        goal: GOAL,
+        v_pref: 1.0,
+        heading: std::f64::consts::FRAC_PI_2,
+    };
+    odometry_msg(
+        &robot,
+        std::f64::consts::FRAC_PI_2,
+        stamp.as_secs_f64(),
+        ODOM_FRAME,
+        BASE_FRAME,
+    )
 }
 
+const GOAL: Vec2 = Vec2::new(0.0, 12.0);
+
 fn goal(stamp: Time) -> PoseStamped {
-    PoseStamped {
-        header: Header::new(stamp, "odom"),
-        pose: Pose {
-            position: Point::new(0.0, 12.0, 0.0),
-            orientation: Quaternion::IDENTITY,
-        },
-    }
+    goal_msg(GOAL, stamp.as_secs_f64(), ODOM_FRAME)
 }
 
 /// A value of the node's `/diagnostics` status.
