@@ -26,7 +26,6 @@ use camrl::geometry::Vec2;
 use camrl::nodes::crowd_sim::{goal_msg, odometry_msg};
 use camrl::nodes::nav::NavNodeSetup;
 use camrl::nodes::{BASE_FRAME, ODOM_FRAME};
-use camrl::sim::AgentState;
 use camrl::ros::msgs::builtin_interfaces::Time;
 use camrl::ros::msgs::camrl_msgs::{TrackedHuman, TrackedHumanArray};
 use camrl::ros::msgs::diagnostic_msgs::DiagnosticArray;
@@ -37,6 +36,7 @@ use camrl::ros::{
     create_publisher, create_subscription, new_node, qos, DdsConfig, NodeIdentity, RosArgs,
     RosMessage,
 };
+use camrl::sim::AgentState;
 use clap::Args;
 use ros2_client::{NodeOptions, Publisher, Subscription};
 use serde::{Deserialize, Serialize};
