@@ -18,13 +18,14 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, ensure, Context, Result};
 use camrl::geometry::Vec2;
 use camrl::nodes::crowd_sim::{goal_msg, odometry_msg};
-use camrl::nodes::nav::NavNodeSetup;
+use camrl::nodes::nav::{NavNodeSetup, NavTopics};
 use camrl::nodes::{BASE_FRAME, ODOM_FRAME};
 use camrl::ros::msgs::builtin_interfaces::Time;
 use camrl::ros::msgs::camrl_msgs::{TrackedHuman, TrackedHumanArray};
@@ -272,13 +273,35 @@ fn print_report(r: &LoadReport, yardstick: Option<&LoadReport>) {
     );
 }
 
-/// The child, killed however this process leaves.
+/// The `camrl_nav` child with its log file, killed however this process leaves.
 struct NavProcess {
     child: Child,
     log: PathBuf,
+    _dir: tempfile::TempDir,
 }
 
 impl NavProcess {
+    /// Starts `nav_bin` with `ros_args` on `domain`, loopback only, its stderr to a log.
+    fn spawn(nav_bin: &Path, ros_args: &[String], domain: u16) -> Result<Self> {
+        let dir = tempfile::tempdir().context("temporary directory")?;
+        let log = dir.path().join("camrl_nav.log");
+        let log_file = std::fs::File::create(&log).context("node log file")?;
+        let child = Command::new(nav_bin)
+            .args(ros_args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env("RUST_LOG", "warn,rustdds=error,ros2_client=error")
+            .stdout(Stdio::null())
+            .stderr(log_file)
+            .spawn()
+            .with_context(|| format!("starting {}", nav_bin.display()))?;
+        Ok(NavProcess {
+            child,
+            log,
+            _dir: dir,
+        })
+    }
+
     fn pid(&self) -> u32 {
         self.child.id()
     }
@@ -287,6 +310,34 @@ impl NavProcess {
         let text = std::fs::read_to_string(&self.log).unwrap_or_default();
         let lines: Vec<&str> = text.lines().collect();
         lines[lines.len().saturating_sub(20)..].join("\n")
+    }
+
+    /// An error if the node has exited.
+    fn check_alive(&mut self, when: &str) -> Result<()> {
+        if let Some(status) = self.child.try_wait()? {
+            bail!(
+                "camrl_nav exited {when} ({status}); its log:\n{}",
+                self.log_tail()
+            );
+        }
+        Ok(())
+    }
+
+    /// SIGTERM, then its exit status within 10 s (`None`: still running).
+    async fn terminate(&mut self) -> Result<Option<i32>> {
+        let killed = Command::new("kill")
+            .args(["-TERM", &self.pid().to_string()])
+            .status()
+            .context("kill -TERM")?;
+        ensure!(killed.success(), "kill -TERM {} failed", self.pid());
+        let end = Instant::now() + Duration::from_secs(10);
+        while Instant::now() < end {
+            if let Some(status) = self.child.try_wait()? {
+                return Ok(Some(status.code().unwrap_or(-1)));
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        Ok(None)
     }
 }
 
@@ -297,8 +348,13 @@ impl Drop for NavProcess {
     }
 }
 
-/// Everything received on one subscription, with its arrival time.
+/// Everything received on one subscription (or sent, for `()`), with its time.
 type Received<T> = Arc<Mutex<Vec<(Instant, T)>>>;
+
+/// The lock, whether or not a task panicked while holding it.
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
 
 fn collect<T>(sub: Subscription<T>) -> (Received<T>, tokio::task::JoinHandle<()>)
 where
@@ -309,16 +365,178 @@ where
     let task = tokio::spawn(async move {
         loop {
             match sub.async_take().await {
-                Ok((msg, _)) => sink
-                    .lock()
-                    .unwrap_or_else(|e| e.into_inner())
-                    .push((Instant::now(), msg)),
+                Ok((msg, _)) => lock(&sink).push((Instant::now(), msg)),
                 Err(ros2_client::ReadError::Closed) => return,
                 Err(e) => log::warn!("camrl load: read error: {e}"),
             }
         }
     });
     (items, task)
+}
+
+/// This process's side of a load: a loopback participant publishing the node's inputs
+/// (odometry 50 Hz, the goal every 0.5 s, humans at the current [`LoadSpec`]) and collecting
+/// its `cmd_vel` and `/diagnostics`.
+struct Generator {
+    ctx: Option<ros2_client::Context>,
+    node: Option<ros2_client::Node>,
+    spin: Option<tokio::task::JoinHandle<()>>,
+    tasks: Vec<tokio::task::JoinHandle<()>>,
+    cmds: Received<Twist>,
+    diags: Received<DiagnosticArray>,
+    /// When each input message (of every kind) was published.
+    sends: Received<()>,
+    humans_sent: Arc<AtomicU64>,
+    load: Arc<Mutex<LoadSpec>>,
+}
+
+/// The humans rate before the load starts.
+const NOMINAL: LoadSpec = LoadSpec {
+    rate_hz: 20.0,
+    humans: 10,
+};
+
+impl Generator {
+    fn start(domain: u16, topics: &NavTopics) -> Result<Self> {
+        let ctx = DdsConfig::loopback(domain)
+            .context()
+            .context("loopback DDS participant")?;
+        let id = NodeIdentity::new("/", "camrl_load").context("node identity")?;
+        let mut node = new_node(&ctx, &id, NodeOptions::new().enable_rosout(false))
+            .context("load generator node")?;
+        let humans_pub: Publisher<TrackedHumanArray> =
+            create_publisher(&mut node, &topics.humans, &qos::SENSOR_DATA)?;
+        let odom_pub: Publisher<Odometry> =
+            create_publisher(&mut node, &topics.odom, &qos::SENSOR_DATA)?;
+        let goal_pub: Publisher<PoseStamped> =
+            create_publisher(&mut node, &topics.goal_pose, &qos::RELIABLE)?;
+        let (cmds, cmd_task) = collect(create_subscription::<Twist>(
+            &mut node,
+            &topics.cmd_vel,
+            &qos::COMMAND,
+        )?);
+        let (diags, diag_task) = collect(create_subscription::<DiagnosticArray>(
+            &mut node,
+            &topics.diagnostics,
+            &qos::RELIABLE,
+        )?);
+        let spinner = node
+            .spinner()
+            .map_err(|e| anyhow::anyhow!("spinner: {e}"))?;
+        let spin = tokio::spawn(async move {
+            let _ = spinner.spin().await;
+        });
+        let sends: Received<()> = Arc::new(Mutex::new(Vec::new()));
+        let humans_sent = Arc::new(AtomicU64::new(0));
+        let load = Arc::new(Mutex::new(NOMINAL));
+        let steady = tokio::spawn(publish_steady(odom_pub, goal_pub, Arc::clone(&sends)));
+        let humans = tokio::spawn(publish_humans(
+            humans_pub,
+            Arc::clone(&load),
+            Arc::clone(&humans_sent),
+            Arc::clone(&sends),
+        ));
+        Ok(Generator {
+            ctx: Some(ctx),
+            node: Some(node),
+            spin: Some(spin),
+            tasks: vec![cmd_task, diag_task, steady, humans],
+            cmds,
+            diags,
+            sends,
+            humans_sent,
+            load,
+        })
+    }
+
+    fn set_load(&self, load: LoadSpec) {
+        *lock(&self.load) = load;
+    }
+
+    fn humans_sent(&self) -> u64 {
+        self.humans_sent.load(Ordering::Relaxed)
+    }
+
+    /// Input messages published in `(after, until]`.
+    fn inputs_sent(&self, after: Instant, until: Instant) -> u64 {
+        lock(&self.sends)
+            .iter()
+            .filter(|(at, _)| *at > after && *at <= until)
+            .count() as u64
+    }
+
+    fn commands(&self) -> Vec<(Instant, Twist)> {
+        lock(&self.cmds).clone()
+    }
+
+    /// The newest diagnostics report, if it came at or after `since` (any: `None`).
+    fn last_report(&self, since: Option<Instant>) -> Option<(Instant, DiagnosticArray)> {
+        lock(&self.diags)
+            .last()
+            .filter(|(at, _)| since.is_none_or(|s| *at >= s))
+            .cloned()
+    }
+
+    async fn shutdown(mut self) {
+        for t in &self.tasks {
+            t.abort();
+        }
+        drop(self.node.take());
+        if let Some(spin) = self.spin.take() {
+            let _ = tokio::time::timeout(Duration::from_secs(2), spin).await;
+        }
+        drop(self.ctx.take());
+    }
+}
+
+/// Odometry every 20 ms and the goal every 0.5 s, each send recorded in `sends`.
+async fn publish_steady(
+    odom_pub: Publisher<Odometry>,
+    goal_pub: Publisher<PoseStamped>,
+    sends: Received<()>,
+) {
+    let mut tick = tokio::time::interval(Duration::from_millis(20));
+    for k in 0u64.. {
+        tick.tick().await;
+        let now = Time::now_system();
+        let mut n = 0;
+        if k.is_multiple_of(25) && goal_pub.publish(goal(now)).is_ok() {
+            n += 1;
+        }
+        if odom_pub.publish(odometry(now)).is_ok() {
+            n += 1;
+        }
+        let at = Instant::now();
+        lock(&sends).extend(std::iter::repeat_n((at, ()), n));
+    }
+}
+
+/// Humans messages at the rate and size `load` says (the newest value, checked every send;
+/// a late tick is skipped, not made up).
+async fn publish_humans(
+    humans_pub: Publisher<TrackedHumanArray>,
+    load: Arc<Mutex<LoadSpec>>,
+    sent: Arc<AtomicU64>,
+    sends: Received<()>,
+) {
+    let mut current: Option<(LoadSpec, TrackedHumanArray, tokio::time::Interval)> = None;
+    loop {
+        let want = *lock(&load);
+        if current.as_ref().is_none_or(|(spec, _, _)| *spec != want) {
+            let mut interval = tokio::time::interval(Duration::from_secs_f64(1.0 / want.rate_hz));
+            interval.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+            current = Some((want, crowd(want.humans, Time::now_system()), interval));
+        }
+        let Some((_, msg, interval)) = current.as_mut() else {
+            continue;
+        };
+        interval.tick().await;
+        msg.header.stamp = Time::now_system();
+        if humans_pub.publish(msg.clone()).is_ok() {
+            sent.fetch_add(1, Ordering::Relaxed);
+            lock(&sends).push((Instant::now(), ()));
+        }
+    }
 }
 
 /// The humans of a load: a block of `n` tracks in rows of √n, 0.8 m apart, its nearest row
@@ -433,6 +651,48 @@ fn within_limits(cmds: &[Twist], max_speed: f64, max_step: f64) -> bool {
     })
 }
 
+/// Waits (≤ 30 s) until the node commands on the nominal inputs (a model loads in a second
+/// or two) and has reported once.
+async fn warm_up(peer: &Generator, proc: &mut NavProcess) -> Result<()> {
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(30) {
+        if lock(&peer.cmds).len() >= 4 && !lock(&peer.diags).is_empty() {
+            return Ok(());
+        }
+        proc.check_alive("during the warm-up")?;
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    bail!(
+        "camrl_nav sent no commands within 30 s of its start; its log:\n{}",
+        proc.log_tail()
+    )
+}
+
+/// Waits (≤ 5 s) for a diagnostics report that came at or after `since`.
+async fn report_after(peer: &Generator, since: Instant) -> Result<(Instant, DiagnosticArray)> {
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        if let Some(r) = peer.last_report(Some(since)) {
+            return Ok(r);
+        }
+        ensure!(
+            Instant::now() < deadline,
+            "no diagnostics within 5 s of the load's end"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// p50, p99 and max of `ms` (NaN when empty).
+fn period_stats(mut ms: Vec<f64>) -> (f64, f64, f64) {
+    if ms.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    let max = ms.iter().copied().fold(0.0, f64::max);
+    (percentile(&mut ms, 0.5), percentile(&mut ms, 0.99), max)
+}
+
+/// One load on a fresh node (see the module docs).
 async fn one_load(
     nav_bin: &Path,
     ros_args: &[String],
@@ -441,263 +701,88 @@ async fn one_load(
     seconds: f64,
     domain: u16,
 ) -> Result<LoadReport> {
-    let dir = tempfile::tempdir().context("temporary directory")?;
-    let log = dir.path().join("camrl_nav.log");
-    let log_file = std::fs::File::create(&log).context("node log file")?;
-    let child = Command::new(nav_bin)
-        .args(ros_args)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env("RUST_LOG", "warn,rustdds=error,ros2_client=error")
-        .stdout(Stdio::null())
-        .stderr(log_file)
-        .spawn()
-        .with_context(|| format!("starting {}", nav_bin.display()))?;
-    let mut proc = NavProcess { child, log };
-
-    let ctx = DdsConfig::loopback(domain)
-        .context()
-        .context("loopback DDS participant")?;
-    let id = NodeIdentity::new("/", "camrl_load").context("node identity")?;
-    let mut node = new_node(&ctx, &id, NodeOptions::new().enable_rosout(false))
-        .context("load generator node")?;
-    let topics = &setup.topics;
-    let humans_pub: Publisher<TrackedHumanArray> =
-        create_publisher(&mut node, &topics.humans, &qos::SENSOR_DATA)?;
-    let odom_pub: Publisher<Odometry> =
-        create_publisher(&mut node, &topics.odom, &qos::SENSOR_DATA)?;
-    let goal_pub: Publisher<PoseStamped> =
-        create_publisher(&mut node, &topics.goal_pose, &qos::RELIABLE)?;
-    let cmd_sub: Subscription<Twist> =
-        create_subscription(&mut node, &topics.cmd_vel, &qos::COMMAND)?;
-    let diag_sub: Subscription<DiagnosticArray> =
-        create_subscription(&mut node, &topics.diagnostics, &qos::RELIABLE)?;
-    let spinner = node
-        .spinner()
-        .map_err(|e| anyhow::anyhow!("spinner: {e}"))?;
-    let spin = tokio::spawn(async move {
-        let _ = spinner.spin().await;
-    });
-    let (cmds, cmd_task) = collect(cmd_sub);
-    let (diags, diag_task) = collect(diag_sub);
-
-    // When each input message was published (every kind), to count those sent between two
-    // diagnostics reports.
-    let sends: Received<()> = Arc::new(Mutex::new(Vec::new()));
-    // Odometry at 50 Hz and the goal every 0.5 s, for the whole run.
-    let steady_sends = Arc::clone(&sends);
-    let steady = tokio::spawn(async move {
-        let mut tick = tokio::time::interval(Duration::from_millis(20));
-        let mut k = 0u64;
-        loop {
-            tick.tick().await;
-            let now = Time::now_system();
-            let mut n = 0;
-            if k.is_multiple_of(25) && goal_pub.publish(goal(now)).is_ok() {
-                n += 1;
-            }
-            if odom_pub.publish(odometry(now)).is_ok() {
-                n += 1;
-            }
-            let at = Instant::now();
-            steady_sends
-                .lock()
-                .unwrap_or_else(|e| e.into_inner())
-                .extend(std::iter::repeat_n((at, ()), n));
-            k += 1;
-        }
-    });
-    // Humans: the nominal 20 Hz × 10 until the load starts, then the load.
-    let rate = Arc::new(Mutex::new(LoadSpec {
-        rate_hz: 20.0,
-        humans: 10,
-    }));
-    let sent = Arc::new(std::sync::atomic::AtomicU64::new(0));
-    let humans_task = {
-        let (rate, sent, sends) = (Arc::clone(&rate), Arc::clone(&sent), Arc::clone(&sends));
-        tokio::spawn(async move {
-            let mut current: Option<(LoadSpec, TrackedHumanArray, tokio::time::Interval)> = None;
-            loop {
-                let want = *rate.lock().unwrap_or_else(|e| e.into_inner());
-                if current.as_ref().is_none_or(|(spec, _, _)| *spec != want) {
-                    let mut interval =
-                        tokio::time::interval(Duration::from_secs_f64(1.0 / want.rate_hz));
-                    interval.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
-                    current = Some((want, crowd(want.humans, Time::now_system()), interval));
-                }
-                let (_, msg, interval) = current.as_mut().expect("set above");
-                interval.tick().await;
-                msg.header.stamp = Time::now_system();
-                if humans_pub.publish(msg.clone()).is_ok() {
-                    sent.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    sends
-                        .lock()
-                        .unwrap_or_else(|e| e.into_inner())
-                        .push((Instant::now(), ()));
-                }
-            }
-        })
-    };
-
-    let result = async {
-        // Warm-up: the node decides on the nominal inputs (a model loads in a second or two).
-        let start = Instant::now();
-        let warm = loop {
-            let n = cmds.lock().unwrap_or_else(|e| e.into_inner()).len();
-            let d = diags.lock().unwrap_or_else(|e| e.into_inner()).len();
-            if n >= 4 && d >= 1 {
-                break true;
-            }
-            if start.elapsed() > Duration::from_secs(30) || proc.child.try_wait()?.is_some() {
-                break false;
-            }
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        };
-        if !warm {
-            bail!(
-                "camrl_nav sent no commands within 30 s of its start; its log:\n{}",
-                proc.log_tail()
-            );
-        }
-        let (before_at, diag_before) = diags
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .last()
-            .cloned()
-            .context("no diagnostics")?;
-        let (rss_start, _) = memory_kib(proc.pid());
-        let sent_before = sent.load(std::sync::atomic::Ordering::Relaxed);
-        *rate.lock().unwrap_or_else(|e| e.into_inner()) = load;
-        let t0 = Instant::now();
-        let mut rss_peak = rss_start.unwrap_or(0);
-        while t0.elapsed().as_secs_f64() < seconds {
-            tokio::time::sleep(Duration::from_millis(100)).await;
-            if let (Some(rss), _) = memory_kib(proc.pid()) {
-                rss_peak = rss_peak.max(rss);
-            }
-            if let Some(status) = proc.child.try_wait()? {
-                bail!(
-                    "camrl_nav exited during the load ({status}); its log:\n{}",
-                    proc.log_tail()
-                );
-            }
-        }
-        let t1 = Instant::now();
-        let sent_during = sent.load(std::sync::atomic::Ordering::Relaxed) - sent_before;
-        let (rss_end, hwm) = memory_kib(proc.pid());
-        // The load goes on until a diagnostics report from after its window has come.
-        let deadline = Instant::now() + Duration::from_secs(5);
-        let (after_at, diag_after) = loop {
-            let last = diags
-                .lock()
-                .unwrap_or_else(|e| e.into_inner())
-                .last()
-                .filter(|(at, _)| *at >= t1)
-                .cloned();
-            if let Some(d) = last {
-                break d;
-            }
-            if Instant::now() > deadline {
-                bail!("no diagnostics within 5 s of the load's end");
-            }
-            tokio::time::sleep(Duration::from_millis(20)).await;
-        };
-        let window: Vec<(Instant, Twist)> = cmds
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .iter()
-            .filter(|(at, _)| *at >= t0 && *at <= t1)
-            .cloned()
-            .collect();
-        let all: Vec<Twist> = cmds
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .iter()
-            .map(|(_, c)| *c)
-            .collect();
-        // SIGTERM while the load still runs: the node must stop cleanly and send a zero.
-        let signalled = Instant::now();
-        let killed = Command::new("kill")
-            .args(["-TERM", &proc.pid().to_string()])
-            .status()
-            .context("kill -TERM")?;
-        ensure!(killed.success(), "kill -TERM {} failed", proc.pid());
-        let mut exit_status = None;
-        let end = Instant::now() + Duration::from_secs(10);
-        while Instant::now() < end {
-            if let Some(status) = proc.child.try_wait()? {
-                exit_status = Some(status.code().unwrap_or(-1));
-                break;
-            }
-            tokio::time::sleep(Duration::from_millis(20)).await;
-        }
-        tokio::time::sleep(Duration::from_millis(300)).await;
-        let final_zero = cmds
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .iter()
-            .any(|(at, c)| *at >= signalled && c.linear.x == 0.0 && c.linear.y == 0.0);
-
-        let period = setup.config.nav.control_period;
-        let times: Vec<Instant> = window.iter().map(|(at, _)| *at).collect();
-        let mut iv = intervals_ms(&times);
-        let (p50, p99, max) = if iv.is_empty() {
-            (f64::NAN, f64::NAN, f64::NAN)
-        } else {
-            let max = iv.iter().copied().fold(0.0, f64::max);
-            (percentile(&mut iv, 0.5), percentile(&mut iv, 0.99), max)
-        };
-        let nav = &setup.config.nav;
-        Ok(LoadReport {
-            load,
-            seconds: t1.duration_since(t0).as_secs_f64(),
-            humans_sent: sent_during,
-            inputs_sent: sends
-                .lock()
-                .unwrap_or_else(|e| e.into_inner())
-                .iter()
-                .filter(|(at, _)| *at > before_at && *at <= after_at)
-                .count() as u64,
-            humans_message_bytes: camrl::ros::to_cdr(&crowd(load.humans, Time::now_system()))
-                .map(|b| b.len())
-                .unwrap_or(0),
-            received_messages: diag_count(&diag_after, "received_messages")
-                - diag_count(&diag_before, "received_messages"),
-            dropped_messages: diag_count(&diag_after, "dropped_messages")
-                - diag_count(&diag_before, "dropped_messages"),
-            rejected_messages: diag_count(&diag_after, "rejected_messages")
-                - diag_count(&diag_before, "rejected_messages"),
-            commands: window.len(),
-            commands_expected: t1.duration_since(t0).as_secs_f64() / period,
-            control_period_ms: period * 1e3,
-            period_p50_ms: p50,
-            period_p99_ms: p99,
-            period_max_ms: max,
-            commands_within_limits: within_limits(
-                &all,
-                nav.max_speed,
-                nav.max_accel * nav.control_period,
-            ),
-            rss_start_kib: rss_start.unwrap_or(0),
-            rss_end_kib: rss_end.unwrap_or(0),
-            rss_peak_kib: hwm.unwrap_or(rss_peak).max(rss_peak),
-            humans_to_cmd_ms: diag_f64(&diag_after, "humans_to_cmd_ms"),
-            planning_ms_max: diag_f64(&diag_after, "planning_ms_max"),
-            exit_status,
-            final_zero,
-        })
-    }
-    .await;
-
-    humans_task.abort();
-    steady.abort();
-    cmd_task.abort();
-    diag_task.abort();
-    drop(node);
-    let _ = tokio::time::timeout(Duration::from_secs(2), spin).await;
-    drop(ctx);
-    drop(proc);
+    let mut proc = NavProcess::spawn(nav_bin, ros_args, domain)?;
+    let peer = Generator::start(domain, &setup.topics)?;
+    let result = measure(&peer, &mut proc, setup, load, seconds).await;
+    peer.shutdown().await;
     result
+}
+
+async fn measure(
+    peer: &Generator,
+    proc: &mut NavProcess,
+    setup: &NavNodeSetup,
+    load: LoadSpec,
+    seconds: f64,
+) -> Result<LoadReport> {
+    warm_up(peer, proc).await?;
+    let (before_at, before) = peer.last_report(None).context("no diagnostics")?;
+    let (rss_start, _) = memory_kib(proc.pid());
+    let humans_before = peer.humans_sent();
+    peer.set_load(load);
+    let t0 = Instant::now();
+    let mut rss_peak = rss_start.unwrap_or(0);
+    while t0.elapsed().as_secs_f64() < seconds {
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        if let (Some(rss), _) = memory_kib(proc.pid()) {
+            rss_peak = rss_peak.max(rss);
+        }
+        proc.check_alive("during the load")?;
+    }
+    let t1 = Instant::now();
+    let humans_sent = peer.humans_sent() - humans_before;
+    let (rss_end, hwm) = memory_kib(proc.pid());
+    // The load goes on until a diagnostics report from after its window has come.
+    let (after_at, after) = report_after(peer, t1).await?;
+    let cmds = peer.commands();
+    // SIGTERM while the load still runs: the node must stop cleanly and send a zero.
+    let signalled = Instant::now();
+    let exit_status = proc.terminate().await?;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let final_zero = peer
+        .commands()
+        .iter()
+        .any(|(at, c)| *at >= signalled && c.linear.x == 0.0 && c.linear.y == 0.0);
+
+    let window: Vec<Instant> = cmds
+        .iter()
+        .map(|(at, _)| *at)
+        .filter(|at| *at >= t0 && *at <= t1)
+        .collect();
+    let (p50, p99, max) = period_stats(intervals_ms(&window));
+    let nav = &setup.config.nav;
+    let delta = |key: &str| diag_count(&after, key).saturating_sub(diag_count(&before, key));
+    let all: Vec<Twist> = cmds.iter().map(|(_, c)| *c).collect();
+    Ok(LoadReport {
+        load,
+        seconds: t1.duration_since(t0).as_secs_f64(),
+        humans_sent,
+        humans_message_bytes: camrl::ros::to_cdr(&crowd(load.humans, Time::now_system()))
+            .map(|b| b.len())
+            .unwrap_or(0),
+        inputs_sent: peer.inputs_sent(before_at, after_at),
+        received_messages: delta("received_messages"),
+        dropped_messages: delta("dropped_messages"),
+        rejected_messages: delta("rejected_messages"),
+        commands: window.len(),
+        commands_expected: t1.duration_since(t0).as_secs_f64() / nav.control_period,
+        control_period_ms: nav.control_period * 1e3,
+        period_p50_ms: p50,
+        period_p99_ms: p99,
+        period_max_ms: max,
+        commands_within_limits: within_limits(
+            &all,
+            nav.max_speed,
+            nav.max_accel * nav.control_period,
+        ),
+        rss_start_kib: rss_start.unwrap_or(0),
+        rss_end_kib: rss_end.unwrap_or(0),
+        rss_peak_kib: hwm.unwrap_or(rss_peak).max(rss_peak),
+        humans_to_cmd_ms: diag_f64(&after, "humans_to_cmd_ms"),
+        planning_ms_max: diag_f64(&after, "planning_ms_max"),
+        exit_status,
+        final_zero,
+    })
 }
 
 #[cfg(test)]
