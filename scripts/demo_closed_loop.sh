@@ -28,24 +28,12 @@ if [ "${CAMRL_DEMO_INNER:-}" != "1" ]; then
   ./scripts/setup.sh
   echo "== building the release binaries (camrl_nav, camrl_crowd_sim)"
   cargo build --release --bin camrl_nav --bin camrl_crowd_sim
-  # Re-enter this script inside a loopback-only network namespace (root: `unshare -n`;
-  # otherwise a user namespace too: `unshare -rn`).
+  # Re-enter this script inside a loopback-only network namespace (scripts/loopback.sh).
   export CAMRL_DEMO_INNER=1 EPISODES HUMANS SCENARIO FIRST_CASE OUT MODEL DEMO_DOMAIN_ID=$DOMAIN
-  if [ "$(id -u)" = "0" ]; then
-    exec unshare -n bash "$root/scripts/demo_closed_loop.sh" "$@"
-  else
-    exec unshare -rn bash "$root/scripts/demo_closed_loop.sh" "$@"
-  fi
+  exec "$root/scripts/loopback.sh" bash "$root/scripts/demo_closed_loop.sh" "$@"
 fi
 
-# --- inside the namespace -------------------------------------------------------------
-ip link set lo up
-ip link set lo multicast on
-ip route add 224.0.0.0/4 dev lo 2>/dev/null || true
-if [ "$(ip -o link show | grep -vc ': lo:')" != "0" ]; then
-  echo "demo_closed_loop.sh: refusing to run: an interface other than lo is visible" >&2
-  exit 1
-fi
+# --- inside the namespace (loopback.sh brought lo up and refused any other interface) ---
 export ROS_DOMAIN_ID=$DOMAIN ROS_LOCALHOST_ONLY=1 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export RUST_LOG=${RUST_LOG:-info,rustdds=warn,ros2_client=warn}
 mkdir -p "$OUT"

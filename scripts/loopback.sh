@@ -2,7 +2,8 @@
 # Runs its arguments inside a fresh network namespace with only loopback up (multicast on,
 # 224.0.0.0/4 routed to lo, as DDS discovery needs), refusing if any other interface is
 # visible: nothing it starts can send a packet beyond this machine (DESIGN §8). Root:
-# `unshare -n`; otherwise a user namespace too (`unshare -rn`). Used by test.sh and load.sh.
+# `unshare -n`; otherwise a user namespace too (`unshare -rn`). Used by test.sh, load.sh and
+# demo_closed_loop.sh.
 #   scripts/loopback.sh COMMAND [ARGS...]
 set -euo pipefail
 if [ "${1:-}" = "--inside" ]; then
