@@ -1,6 +1,8 @@
 //! `camrl load` end to end: a `camrl_nav` process (the shipped CAM-RL model, the shipped
 //! parameter file) under the loads for a bounded 2 s each — humans at the nominal
-//! 20 Hz × 10, at 1 kHz × 100 and at 30 Hz × 1 000 — over loopback DDS (domains 180–182).
+//! 20 Hz × 10, at 1 kHz × 100 and at 30 Hz × 1 000 — over loopback DDS (domains 62–64: below
+//! 102, so that none of their RTPS ports lies in Linux's ephemeral range, where another socket
+//! of this busy test binary could hold it).
 //! What must hold whatever the machine's speed: the node keeps deciding (at least half the
 //! commands its period promises), every command is finite and within the limits, it accounts
 //! for every input (received ≤ sent, dropped ≤ received), its memory does not run away, and
@@ -19,7 +21,7 @@ fn camrl_nav_keeps_deciding_within_limits_under_1khz_and_1000_human_loads() {
             "--seconds",
             "2",
             "--domain",
-            "180",
+            "62",
             "--nav-bin",
             env!("CARGO_BIN_EXE_camrl_nav"),
             "--json",

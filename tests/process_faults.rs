@@ -1,4 +1,4 @@
-//! Faults with the real processes over loopback DDS (domain 183): `camrl_nav` (ORCA,
+//! Faults with the real processes over loopback DDS (domain 60): `camrl_nav` (ORCA,
 //! decisions every 0.1 s, inputs stale after 0.3 s) driven by a free-running
 //! `camrl_crowd_sim` that records a bag and a report.
 //! 1. the simulator is killed (SIGKILL) mid-episode: `camrl_nav` sends exactly one zero within
@@ -19,12 +19,14 @@ use camrl::ros::msgs::geometry_msgs::Twist;
 use camrl::ros::{create_subscription, new_node, qos, DdsConfig, NodeIdentity, TopicName};
 use ros2_client::NodeOptions;
 
-const DOMAIN: u16 = 183;
+/// Below 102: RTPS ports 7400 + 250·d + … stay out of the ephemeral range (32768–60999), where
+/// another socket of the test binary could hold one and block discovery.
+const DOMAIN: u16 = 60;
 /// `input_timeout` + `control_period` of the node below, s.
 const DEADLINE: f64 = 0.3 + 0.1;
 /// Delivery and scheduling slack on a loaded 2-core machine, s.
 const SLACK: f64 = 0.25;
-const WAIT: Duration = Duration::from_secs(20);
+const WAIT: Duration = Duration::from_secs(30);
 
 /// A child process, killed however the test ends.
 struct Proc(Child);

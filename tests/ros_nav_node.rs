@@ -3,8 +3,8 @@
 //! `camrl_nav` binary as a subprocess (`--ros-args`, parameter files, remapping, namespaces,
 //! error exits, SIGTERM), the managed-node lifecycle (`lifecycle.rs`, domain 120), the
 //! `navigate_to_pose` action (`navigate_action.rs`, domains 121–122), faults (`faults.rs`,
-//! 140–142), the command property under random input sequences (`live_property.rs`, 143),
-//! and the parameter docs. Domain ids 100–143, one per test; every
+//! 140–142), the command property under random input sequences (`live_property.rs`, 61),
+//! and the parameter docs. Domain ids 100–142 and 61, one per test; every
 //! wait is bounded (≤ 10 s). Run inside a loopback-only network namespace (DESIGN §8).
 //!
 //! `policy: orca` keeps these tests independent of a trained model; one test writes a tiny

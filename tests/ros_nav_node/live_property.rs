@@ -1,6 +1,6 @@
 //! The command property over the live path (issue 11): random sequences of input segments
 //! published over loopback DDS to an in-process `camrl_nav` (ORCA, decisions every 0.1 s,
-//! inputs stale after 0.3 s; domain 143), and what it published checked against them:
+//! inputs stale after 0.3 s; domain 61), and what it published checked against them:
 //! - every command is finite, within `max_speed`, and each step from the previous command
 //!   within `max_accel · control_period` (a stop may come at once);
 //! - in a segment whose inputs the node must refuse (silence, odometry or humans alone,
@@ -24,7 +24,8 @@ use rand::{Rng, SeedableRng};
 
 use super::harness::{fast, goal, humans, is_zero, odometry, speed, Rig, Scene, SLACK};
 
-const DOMAIN: u16 = 143;
+/// Below 102, out of the ephemeral port range (see `tests/process_faults.rs`).
+const DOMAIN: u16 = 61;
 const PERIOD: f64 = 0.1;
 const INPUT_TIMEOUT: f64 = 0.3;
 const MAX_SPEED: f64 = 1.0;

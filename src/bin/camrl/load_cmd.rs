@@ -68,7 +68,7 @@ pub struct LoadArgs {
     #[arg(long, value_name = "FILE")]
     nav_bin: Option<PathBuf>,
     /// DDS domain of the first load (the next loads take the next ids; loopback only).
-    #[arg(long, default_value_t = 190, value_parser = clap::value_parser!(u16).range(0..=200))]
+    #[arg(long, default_value_t = 70, value_parser = clap::value_parser!(u16).range(0..=200))]
     domain: u16,
     /// Also write the reports as JSON to this file.
     #[arg(long, value_name = "FILE")]
