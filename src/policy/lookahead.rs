@@ -931,9 +931,6 @@ mod tests {
             .unwrap()
     }
 
-    /// A network whose values grow away from the goal (an extrapolation, V = d_g) drives the
-    /// plain lookahead away; capped by the geometric bound, every score falls with the
-    /// distance and the robot heads for its goal.
     /// V = −d_g: the straight line to the goal scores best, into a human walking down it.
     struct Toward;
     impl ValueNet for Toward {
@@ -942,6 +939,17 @@ mod tests {
         }
         fn forward(&self, batch: &crate::policy::nets::StateBatch) -> Tensor {
             batch.robot.select(1, 0) * -1.0
+        }
+    }
+
+    /// V = d_g: every action away from the goal scores better than any toward it.
+    struct Away;
+    impl ValueNet for Away {
+        fn kind(&self) -> crate::policy::nets::NetKind {
+            crate::policy::nets::NetKind::CamRl
+        }
+        fn forward(&self, batch: &crate::policy::nets::StateBatch) -> Tensor {
+            batch.robot.select(1, 0).shallow_clone()
         }
     }
 
@@ -1138,15 +1146,6 @@ mod tests {
     /// crosses that way before the goal — even beyond the collision horizon.
     #[test]
     fn a_clear_way_to_the_goal_is_taken_whatever_the_values() {
-        struct Away;
-        impl ValueNet for Away {
-            fn kind(&self) -> crate::policy::nets::NetKind {
-                crate::policy::nets::NetKind::CamRl
-            }
-            fn forward(&self, batch: &crate::policy::nets::StateBatch) -> Tensor {
-                batch.robot.select(1, 0).shallow_clone()
-            }
-        }
         let r = robot((0.0, 10.0));
         let straight = straight_up();
         let decide = |humans: &[ObservableState], direct: bool| {
@@ -1196,17 +1195,11 @@ mod tests {
         assert_eq!(l.contacts()[best], latest);
     }
 
+    /// A network whose values grow away from the goal (an extrapolation, V = d_g) drives the
+    /// plain lookahead away; capped by the geometric bound, every score falls with the
+    /// distance and the robot heads for its goal.
     #[test]
     fn the_value_bound_stops_the_chase_of_an_extrapolated_value() {
-        struct Away;
-        impl ValueNet for Away {
-            fn kind(&self) -> crate::policy::nets::NetKind {
-                crate::policy::nets::NetKind::CamRl
-            }
-            fn forward(&self, batch: &crate::policy::nets::StateBatch) -> Tensor {
-                batch.robot.select(1, 0).shallow_clone()
-            }
-        }
         let r = robot((0.0, 10.0));
         let space = ActionSpace::default();
         let toward = space
