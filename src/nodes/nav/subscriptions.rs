@@ -73,7 +73,8 @@ impl Inputs {
         loop {
             let taken = sub.async_take().await;
             let received = self.epoch.elapsed().as_secs_f64();
-            if !matches!(taken, Err(ReadError::Closed)) {
+            // A sample, decodable or not (a transient read error is none).
+            if matches!(taken, Ok(_) | Err(ReadError::Deserialization { .. })) {
                 self.counts.received.fetch_add(1, Ordering::Relaxed);
             }
             let event = match taken {
