@@ -267,10 +267,11 @@ fn other_crowd_sizes() -> Vec<usize> {
     sizes
 }
 
-/// The methods to run (ORCA first), each with the crowd size it is limited to, and the
-/// learned ones skipped for want of a model file.
-#[allow(clippy::type_complexity)]
-fn methods(a: &ReproduceArgs) -> Result<(Vec<(PolicyArgs, Option<usize>)>, Vec<String>)> {
+/// A method to run and the one crowd size it is limited to (`None`: every world).
+type Planned = (PolicyArgs, Option<usize>);
+
+/// The methods to run (ORCA first) and the learned ones skipped for want of a model file.
+fn methods(a: &ReproduceArgs) -> Result<(Vec<Planned>, Vec<String>)> {
     if !a.models.is_dir() {
         anyhow::bail!("--models {} is not a folder", a.models.display());
     }
@@ -294,33 +295,27 @@ fn methods(a: &ReproduceArgs) -> Result<(Vec<(PolicyArgs, Option<usize>)>, Vec<S
     }
     let mut skipped = Vec::new();
     let mut sized = Vec::new();
+    let learned = |name: &str, path: PathBuf| PolicyArgs {
+        policy: name.into(),
+        model: Some(path),
+        safety_space: a.orca_safety_space,
+        ..PolicyArgs::default()
+    };
     for name in LEARNED {
         let path = a.models.join(format!("{name}.safetensors"));
         if path.is_file() {
-            methods.push(PolicyArgs {
-                policy: name.into(),
-                model: Some(path),
-                safety_space: a.orca_safety_space,
-                ..PolicyArgs::default()
-            });
+            methods.push(learned(name, path));
         } else {
             skipped.push(name.to_string());
         }
         for n in other_crowd_sizes() {
             let path = a.models.join(format!("{name}_{n}h.safetensors"));
             if path.is_file() {
-                let args = PolicyArgs {
-                    policy: name.into(),
-                    model: Some(path),
-                    safety_space: a.orca_safety_space,
-                    ..PolicyArgs::default()
-                };
-                sized.push((args, Some(n)));
+                sized.push((learned(name, path), Some(n)));
             }
         }
     }
-    let mut methods: Vec<(PolicyArgs, Option<usize>)> =
-        methods.into_iter().map(|m| (m, None)).collect();
+    let mut methods: Vec<Planned> = methods.into_iter().map(|m| (m, None)).collect();
     methods.extend(sized);
     if a.forecast {
         let learned: Vec<_> = methods
