@@ -5,8 +5,8 @@
 //! of this busy test binary could hold it).
 //! What must hold whatever the machine's speed: the node keeps deciding (at least half the
 //! commands its period promises), every command is finite and within the limits, it accounts
-//! for every input (received ≤ sent, dropped ≤ received), its memory does not run away, and
-//! SIGTERM under load still ends it with status 0 and a final zero. The figures (period
+//! for every input (taken ≤ sent since start, dropped ≤ received), its memory does not run
+//! away, and SIGTERM under load still ends it with status 0 and a final zero. The figures (period
 //! p50/p99, RSS) are `scripts/load.sh`'s, in docs/reliability.md — not asserted here.
 
 use std::process::Command;
@@ -63,7 +63,9 @@ fn camrl_nav_keeps_deciding_within_limits_under_1khz_and_1000_human_loads() {
         );
         assert_eq!(r["commands_within_limits"], true, "{what}");
         assert!(n("received_messages") > 0, "{what}");
-        assert!(n("received_messages") <= n("inputs_sent"), "{what}");
+        // Exact over the node's life (the window figures are off by what is in flight at
+        // either diagnostics report).
+        assert!(n("received_total") <= n("inputs_sent_total"), "{what}");
         assert!(n("dropped_messages") <= n("received_messages"), "{what}");
         assert_eq!(n("rejected_messages"), 0, "{what}");
         assert!(n("rss_start_kib") > 0, "{what}");

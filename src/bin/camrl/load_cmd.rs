@@ -125,6 +125,12 @@ pub struct LoadReport {
     /// overwrote (best effort, depth 5) or the wire lost.
     pub inputs_sent: u64,
     pub received_messages: u64,
+    /// Since the node started, up to its report after the load: input messages published
+    /// (until that report arrived) and taken by the node (as the report says). Unlike the
+    /// window figures above — off by the messages in flight at either report — these bound
+    /// each other exactly: the node cannot take more than was sent.
+    pub inputs_sent_total: u64,
+    pub received_total: u64,
     pub dropped_messages: u64,
     pub rejected_messages: u64,
     /// `cmd_vel` messages received during the load, and how many the period promises.
@@ -388,6 +394,8 @@ struct Generator {
     sends: Received<()>,
     humans_sent: Arc<AtomicU64>,
     load: Arc<Mutex<LoadSpec>>,
+    /// Before anything was published.
+    started: Instant,
 }
 
 /// The humans rate before the load starts.
@@ -398,6 +406,7 @@ const NOMINAL: LoadSpec = LoadSpec {
 
 impl Generator {
     fn start(domain: u16, topics: &NavTopics) -> Result<Self> {
+        let started = Instant::now();
         let ctx = DdsConfig::loopback(domain)
             .context()
             .context("loopback DDS participant")?;
@@ -446,6 +455,7 @@ impl Generator {
             sends,
             humans_sent,
             load,
+            started,
         })
     }
 
@@ -761,6 +771,8 @@ async fn measure(
             .map(|b| b.len())
             .unwrap_or(0),
         inputs_sent: peer.inputs_sent(before_at, after_at),
+        inputs_sent_total: peer.inputs_sent(peer.started, after_at),
+        received_total: diag_count(&after, "received_messages"),
         received_messages: delta("received_messages"),
         dropped_messages: delta("dropped_messages"),
         rejected_messages: delta("rejected_messages"),
