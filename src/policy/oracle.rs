@@ -42,6 +42,13 @@ pub struct OracleConfig {
     pub resolution: f64,
     /// Extra clearance kept from every human's surface, m (default: `0`: contact only).
     pub clearance: f64,
+    /// Growth of that clearance with the plan's time ahead, m per s (default: `0`): the
+    /// clearance of a step ending `t` s after the plan starts is `clearance + growth · t`, up
+    /// to `max_clearance`. A crossing kept this way is one a robot that sees only the present
+    /// can afford: close where the future is near, wide where it is not yet known.
+    pub clearance_growth: f64,
+    /// Ceiling of the growing clearance, m (default: `∞`; no effect without growth).
+    pub max_clearance: f64,
     /// Node budget of one search (default: `400000`).
     pub max_expansions: usize,
     /// The base's speed and acceleration limits the plan must keep (default: none: velocity
@@ -55,6 +62,8 @@ impl Default for OracleConfig {
             actions: ActionSpaceConfig::default(),
             resolution: 0.02,
             clearance: 0.0,
+            clearance_growth: 0.0,
+            max_clearance: f64::INFINITY,
             max_expansions: 400_000,
             limits: None,
         }
@@ -180,6 +189,17 @@ pub fn plan(world: &World, cfg: &SimConfig, config: &OracleConfig) -> Result<Pla
             config.resolution
         )));
     }
+    if !(config.clearance >= 0.0
+        && config.clearance_growth >= 0.0
+        && config.clearance_growth.is_finite()
+        && config.max_clearance >= config.clearance)
+    {
+        return Err(PolicyError::Backend(format!(
+            "oracle: clearance {} m, growth {} m/s, ceiling {} m: want 0 ≤ clearance ≤ ceiling, \
+             finite growth ≥ 0",
+            config.clearance, config.clearance_growth, config.max_clearance
+        )));
+    }
     if let Some(l) = &config.limits {
         l.validate()
             .map_err(|e| PolicyError::Backend(format!("oracle: {e}")))?;
@@ -220,9 +240,14 @@ pub fn plan(world: &World, cfg: &SimConfig, config: &OracleConfig) -> Result<Pla
         }
         f64::max(steps, 1.0)
     };
-    let touching = |d: f64| match cfg.reward.kind {
-        RewardKind::Paper => d <= config.clearance,
-        RewardKind::CrowdNav => d < config.clearance,
+    // The clearance of the step that ends at plan step `k`.
+    let clearance_at = |k: usize| {
+        let grown = config.clearance + config.clearance_growth * k as f64 * dt;
+        grown.min(config.max_clearance)
+    };
+    let touching = |d: f64, clearance: f64| match cfg.reward.kind {
+        RewardKind::Paper => d <= clearance,
+        RewardKind::CrowdNav => d < clearance,
     };
     // The velocity an action gives from a node's: the action's own, or, on a limited base,
     // the node's changed toward it within the limits.
@@ -264,12 +289,16 @@ pub fn plan(world: &World, cfg: &SimConfig, config: &OracleConfig) -> Result<Pla
         successors.clear();
         successors.extend(velocities.iter().map(|a| reachable(&from, a)));
         let (now, next) = (&future.positions[k], &future.positions[k + 1]);
+        let clearance = clearance_at(k + 1);
         let clear = |q: &Vec2| {
             now.iter()
                 .zip(next)
                 .zip(&future.radii)
                 .all(|((h0, h1), r)| {
-                    !touching(swept_min_distance(&p, q, h0, h1) - r - robot.radius)
+                    !touching(
+                        swept_min_distance(&p, q, h0, h1) - r - robot.radius,
+                        clearance,
+                    )
                 })
         };
         // A goal reached from here: the action that ends nearest the goal's centre.
@@ -520,6 +549,78 @@ mod tests {
             rec.time > 7.75,
             "it cannot have gone straight: {}",
             rec.time
+        );
+    }
+
+    #[test]
+    fn a_growing_clearance_is_kept_step_by_step_and_costs_time_not_success() {
+        let cfg = SimConfig::preset(Preset::Paper);
+        let fixed = OracleConfig {
+            clearance: 0.2,
+            resolution: 0.05,
+            max_expansions: 100_000,
+            ..OracleConfig::default()
+        };
+        let growing = OracleConfig {
+            clearance_growth: 0.15,
+            max_clearance: 0.5,
+            ..fixed.clone()
+        };
+        // The least slack of a plan against the growing rule (< 0: it passes closer).
+        let slack = |world: &World, velocities: &[Vec2]| {
+            let future = Future::simulate(world, &cfg, velocities.len()).unwrap();
+            let mut p = world.robot.position;
+            let mut least = f64::INFINITY;
+            for (k, v) in velocities.iter().enumerate() {
+                let q = p + v * cfg.time_step;
+                let want = (0.2 + 0.15 * (k + 1) as f64 * cfg.time_step).min(0.5);
+                for (i, r) in future.radii.iter().enumerate() {
+                    let (h0, h1) = (future.positions[k][i], future.positions[k + 1][i]);
+                    let d = swept_min_distance(&p, &q, &h0, &h1) - r - world.robot.radius;
+                    least = least.min(d - want);
+                }
+                p = q;
+            }
+            least
+        };
+        let (mut compared, mut closer) = (0, 0);
+        for seed in 1000..1006 {
+            let world = scenario::generate(ScenarioKind::Circle, &cfg, 10, seed);
+            let (a, b) = (
+                plan(&world, &cfg, &fixed).unwrap(),
+                plan(&world, &cfg, &growing).unwrap(),
+            );
+            if !(a.found && b.found) {
+                continue;
+            }
+            compared += 1;
+            // The shortest plan under the stricter rule cannot be shorter.
+            assert!(b.velocities.len() >= a.velocities.len(), "seed {seed}");
+            let s = slack(&world, &b.velocities);
+            assert!(
+                s > -1e-9,
+                "seed {seed}: the plan passes {s:.3} m inside the rule"
+            );
+            if slack(&world, &a.velocities) < 0.0 {
+                closer += 1;
+            }
+        }
+        assert!(
+            closer >= 1,
+            "no fixed-clearance plan broke the growing rule: no test"
+        );
+        assert!(
+            compared >= 4,
+            "only {compared} of 6 crossings planned both ways"
+        );
+        let bad = OracleConfig {
+            max_clearance: 0.1,
+            ..growing
+        };
+        let world = scenario::generate(ScenarioKind::Circle, &cfg, 10, 1000);
+        assert!(
+            plan(&world, &cfg, &bad).is_err(),
+            "a ceiling below the clearance"
         );
     }
 

@@ -50,6 +50,14 @@ pub struct ImitationConfig {
     /// The demonstrator's margin, m: ORCA's safety space, or the oracle's clearance from every
     /// human's surface (default: `0.15`).
     pub safety_space: f64,
+    /// The oracle's clearance grows with the time ahead in its plan, m per s (default: `0`):
+    /// `safety_space + growth · t` for a step ending `t` s after the plan's start, up to
+    /// `max_clearance` — demonstrations and relabelled values of crossings a robot that
+    /// sees only the present can afford (`policy::OracleConfig::clearance_growth`). Oracle
+    /// demonstrator and `rl.targets: oracle` only.
+    pub clearance_growth: f64,
+    /// Ceiling of the growing clearance, m (default: none).
+    pub max_clearance: Option<f64>,
     /// Start from this model file's weights instead of fitting them: the demonstrations are
     /// still collected (they fill the replay memory as in a full run), the epochs are skipped
     /// (default: none). For RL probes from one imitation model.
@@ -68,6 +76,8 @@ impl Default for ImitationConfig {
             learning_rate: 0.01,
             demonstrator: Demonstrator::Orca,
             safety_space: 0.15,
+            clearance_growth: 0.0,
+            max_clearance: None,
             from_model: None,
             limited_demonstrator: false,
         }
@@ -452,6 +462,11 @@ impl TrainConfig {
         let il = &self.imitation;
         Range::POSITIVE.check("imitation.learning_rate", il.learning_rate)?;
         Range::NON_NEGATIVE.check("imitation.safety_space", il.safety_space)?;
+        Range::NON_NEGATIVE.check("imitation.clearance_growth", il.clearance_growth)?;
+        if let Some(max) = il.max_clearance {
+            Range::closed_open(il.safety_space, f64::INFINITY)
+                .check("imitation.max_clearance", max)?;
+        }
         let rl = &self.rl;
         Range::POSITIVE.check("rl.learning_rate", rl.learning_rate)?;
         Lookahead::COLLISION_HORIZON.check(
@@ -640,6 +655,8 @@ mod tests {
             "rl:\n  targets: greedy_backup\n  timeout_penalty: 0\n",
             "rl:\n  targets: bellman\n",
             "memory_capacity: 1000\nrl:\n  demonstrations_kept: 1000\n",
+            "imitation:\n  clearance_growth: -0.1\n",
+            "imitation:\n  safety_space: 0.3\n  max_clearance: 0.2\n",
         ] {
             std::fs::write(&p, bad).unwrap();
             assert!(TrainConfig::from_yaml_file(&p).is_err(), "{bad}");

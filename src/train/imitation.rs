@@ -2,7 +2,7 @@
 //! pure simulation, no networks), store (state, return) pairs, then fit the value network by
 //! MSE.
 
-use super::config::{Demonstrator, TrainConfig};
+use super::config::{Demonstrator, ImitationConfig, TrainConfig};
 use super::explorer::{return_targets, sample_episode, EpisodeError};
 use super::replay::ReplayMemory;
 use crate::policy::{Limited, Oracle, OracleConfig, VelocityLimits};
@@ -10,14 +10,20 @@ use crate::sim::{case_seed, scenario, OrcaParams, OrcaRobot, Outcome, Phase, Rob
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-/// The oracle as a demonstrator, keeping `clearance` m from every human: a demonstration needs
-/// a good crossing, not the shortest one to the centimetre, so its lattice is coarser and its
-/// budget smaller than the tables' reference (whose ≈ 1.3 s of search per 10-human case made
-/// 3 000 demonstrations take over an hour of CPU).
-pub(super) fn demonstrating_oracle(clearance: f64, limits: Option<VelocityLimits>) -> OracleConfig {
+/// The oracle as a demonstrator (and relabeller), keeping the imitation config's clearance
+/// from every human: a demonstration needs a good crossing, not the shortest one to the
+/// centimetre, so its lattice is coarser and its budget smaller than the tables' reference
+/// (whose ≈ 1.3 s of search per 10-human case made 3 000 demonstrations take over an hour of
+/// CPU).
+pub(super) fn demonstrating_oracle(
+    il: &ImitationConfig,
+    limits: Option<VelocityLimits>,
+) -> OracleConfig {
     OracleConfig {
         resolution: 0.05,
-        clearance,
+        clearance: il.safety_space,
+        clearance_growth: il.clearance_growth,
+        max_clearance: il.max_clearance.unwrap_or(f64::INFINITY),
         max_expansions: 100_000,
         limits,
         ..OracleConfig::default()
@@ -64,10 +70,9 @@ pub fn collect_demonstrations(
             s.spawn(|| {
                 let demonstrator: Box<dyn RobotPolicy> = match cfg.imitation.demonstrator {
                     Demonstrator::Orca => Box::new(OrcaRobot::new(params)),
-                    Demonstrator::Oracle => Box::new(Oracle::new(demonstrating_oracle(
-                        cfg.imitation.safety_space,
-                        limits,
-                    ))),
+                    Demonstrator::Oracle => {
+                        Box::new(Oracle::new(demonstrating_oracle(&cfg.imitation, limits)))
+                    }
                 };
                 let mut robot: Box<dyn RobotPolicy> = match limits {
                     None => demonstrator,

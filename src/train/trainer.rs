@@ -567,7 +567,7 @@ impl Sampler {
         };
         let oracle = (cfg.rl.targets == TargetKind::Oracle).then(|| {
             (
-                demonstrating_oracle(cfg.imitation.safety_space, cfg.robot_limits),
+                demonstrating_oracle(&cfg.imitation, cfg.robot_limits),
                 cfg.rl.oracle_stride,
             )
         });
