@@ -8,7 +8,7 @@ cd "$root"
 
 TORCH_VERSION=2.15.0
 VENV=.venv
-stamp="$VENV/.camrl-setup-$TORCH_VERSION-v1"
+stamp="$VENV/.camrl-setup-$TORCH_VERSION-v2"
 
 if [ -f "$stamp" ] && [ -e "$VENV/torch/lib/libtorch_cpu.so" ]; then
   exit 0
@@ -34,7 +34,7 @@ if ! "$VENV/bin/python" -c "import torch, sys; sys.exit(0 if torch.__version__.s
   echo "setup: installing torch==$TORCH_VERSION (libtorch for tch; about 5 GB, a few minutes)"
   "$VENV/bin/pip" install -q --disable-pip-version-check "torch==$TORCH_VERSION"
 fi
-echo "setup: installing the Python test peers (cyclonedds, rosbags, numpy)"
+echo "setup: installing the Python test peers (cyclonedds, rosbags, numpy) and colcon (ament_cargo)"
 "$VENV/bin/pip" install -q --disable-pip-version-check -r scripts/requirements-test.txt
 
 site=$("$VENV/bin/python" -c "import torch, os; print(os.path.dirname(torch.__file__))")

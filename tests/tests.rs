@@ -41,3 +41,6 @@ mod load;
 // Faults with the real processes: camrl_crowd_sim killed (SIGKILL) and restarted mid-episode, then stopped with SIGTERM: camrl_nav stops the robot within input_timeout and recovers; the bags are cleanly truncated or complete, no half report.
 #[cfg(feature = "ros")]
 mod process_faults;
+// The colcon package: `colcon build` (colcon-ros-cargo + cargo-ament-build) into a temporary workspace reusing this build; the install tree (lib/camrl executables, share/camrl params, launch files, models, ament index, setup scripts); the installed node and CLI run from it as the launch files start them.
+#[cfg(feature = "ros")]
+mod colcon_package;
