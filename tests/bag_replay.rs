@@ -214,9 +214,9 @@ fn replaying_the_orca_episode_reproduces_its_commands() {
 }
 
 #[test]
-fn inputs_in_another_frame_are_rejected_and_counted_not_fed() {
-    // A replay has no TF: a bag recorded in `odom`, replayed for a node whose `odom_frame`
-    // is `map`, must not drive on untransformed inputs.
+fn inputs_in_another_frame_without_a_transform_stop_the_replay_and_are_counted() {
+    // A bag recorded in `odom`, replayed for a node whose `odom_frame` is `map`: the bag's
+    // /tf has no `map`, so nothing may drive on untransformed inputs.
     let tmp = tempfile::tempdir().unwrap();
     let (bag_dir, _, _) = record(tmp.path());
     let bag = BagReader::open(&bag_dir).unwrap();
@@ -228,13 +228,18 @@ fn inputs_in_another_frame_are_rejected_and_counted_not_fed() {
     };
     let s = replay(&bag, &mut nav, &config).unwrap();
     assert_eq!(s.commands, 0, "drove on inputs in the wrong frame:\n{s}");
-    for topic in ["/humans", "/odom", "/goal_pose"] {
-        let reason = format!("{topic} in frame `odom`, not `map` (a replay has no TF)");
-        let fed = s.inputs.get(topic).copied().unwrap_or(0);
-        assert!(fed > 0, "no {topic} input:\n{s}");
-        assert_eq!(s.rejected.get(&reason), Some(&fed), "{reason}\n{s}");
-    }
-    assert!(s.to_string().contains("a replay has no TF"), "{s}");
+    let fed = |topic: &str| s.inputs.get(topic).copied().unwrap_or(0);
+    // Odometry defines the odom frame: in another one it is refused outright.
+    let reason = "/odom in frame `odom`, not `map` (odometry defines the odom frame)";
+    assert!(fed("/odom") > 0, "{s}");
+    assert_eq!(s.rejected.get(reason), Some(&fed("/odom")), "{s}");
+    // Humans would be transformed, but `map` ← `odom` is not in the bag.
+    assert!(fed("/humans") > 0 && fed("/tf") > 0, "{s}");
+    assert_eq!(
+        s.rejected.get("transform_unavailable"),
+        Some(&fed("/humans")),
+        "{s}"
+    );
     // The same bag in its own frame drives.
     let mut nav = Navigator::new(loose_nav(), Box::new(OrcaRobot::new(cfg.orca))).unwrap();
     let config = ReplayConfig {
@@ -243,6 +248,128 @@ fn inputs_in_another_frame_are_rejected_and_counted_not_fed() {
     };
     let s = replay(&bag, &mut nav, &config).unwrap();
     assert!(s.commands > 0 && s.rejected.is_empty(), "{s}");
+}
+
+/// `bag` rewritten with its humans and goal in `map` (map → odom: a shift of (2, −1) m and a
+/// turn of 0.3 rad, on `/tf_static` once at the start); clock, `/tf`, odometry and commands
+/// as they were. A node with TF must replay it as it replays `bag`.
+fn rewrite_in_map(bag: &BagReader, out: &Path) {
+    use camrl::ros::msgs::geometry_msgs::{Transform, TransformStamped, Vector3};
+    use camrl::ros::msgs::rosgraph_msgs::Clock;
+    use camrl::ros::msgs::tf2_msgs::TFMessage;
+    let (yaw, shift) = (0.3_f64, (2.0, -1.0));
+    let to_map = |x: f64, y: f64| {
+        let (c, s) = (yaw.cos(), yaw.sin());
+        (c * x - s * y + shift.0, s * x + c * y + shift.1)
+    };
+    let turn = |x: f64, y: f64| {
+        let (c, s) = (yaw.cos(), yaw.sin());
+        (c * x - s * y, s * x + c * y)
+    };
+    let mut w = BagWriter::create(out, &WriterOptions::default()).unwrap();
+    let clock = w.add_topic::<Clock>("/clock", &qos::CLOCK).unwrap();
+    let tf = w.add_topic::<TFMessage>("/tf", &qos::TF).unwrap();
+    let tf_static = w
+        .add_topic::<TFMessage>("/tf_static", &qos::TF_STATIC)
+        .unwrap();
+    let odom = w.add_topic::<Odometry>("/odom", &qos::SENSOR_DATA).unwrap();
+    let humans = w
+        .add_topic::<TrackedHumanArray>("/humans", &qos::SENSOR_DATA)
+        .unwrap();
+    let goal = w
+        .add_topic::<PoseStamped>("/goal_pose", &qos::RELIABLE)
+        .unwrap();
+    let cmd = w.add_topic::<Twist>("/cmd_vel", &qos::COMMAND).unwrap();
+    let mut wrote_static = false;
+    for m in bag.all_messages() {
+        let t = m.log_time();
+        if !wrote_static {
+            let map_to_odom = TransformStamped {
+                header: Header {
+                    stamp: Time::from_nanos(0),
+                    frame_id: "map".into(),
+                },
+                child_frame_id: "odom".into(),
+                transform: Transform {
+                    translation: Vector3 {
+                        x: shift.0,
+                        y: shift.1,
+                        z: 0.0,
+                    },
+                    rotation: Quaternion {
+                        x: 0.0,
+                        y: 0.0,
+                        z: (yaw / 2.0).sin(),
+                        w: (yaw / 2.0).cos(),
+                    },
+                },
+            };
+            let msg = TFMessage {
+                transforms: vec![map_to_odom],
+            };
+            w.write(tf_static, t, &msg).unwrap();
+            wrote_static = true;
+        }
+        match m.decode().unwrap() {
+            BagMessage::Clock(c) => w.write(clock, t, &c).unwrap(),
+            BagMessage::Tf(x) => w.write(tf, t, &x).unwrap(),
+            BagMessage::Odometry(o) => w.write(odom, t, &*o).unwrap(),
+            BagMessage::Twist(x) => w.write(cmd, t, &x).unwrap(),
+            BagMessage::TrackedHumans(mut h) => {
+                h.header.frame_id = "map".into();
+                for p in &mut h.humans {
+                    (p.position.x, p.position.y) = to_map(p.position.x, p.position.y);
+                    (p.velocity.x, p.velocity.y) = turn(p.velocity.x, p.velocity.y);
+                }
+                w.write(humans, t, &h).unwrap();
+            }
+            BagMessage::PoseStamped(mut g) => {
+                g.header.frame_id = "map".into();
+                let p = &mut g.pose.position;
+                (p.x, p.y) = to_map(p.x, p.y);
+                w.write(goal, t, &g).unwrap();
+            }
+            other => panic!("unexpected message in the recorded bag: {other:?}"),
+        }
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn humans_and_goal_in_map_replay_through_the_bags_tf_as_in_odom() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (bag_dir, rec, _) = record(tmp.path());
+    let plain = BagReader::open(&bag_dir).unwrap();
+    let framed_dir = tmp.path().join("in_map");
+    rewrite_in_map(&plain, &framed_dir);
+    let framed = BagReader::open(&framed_dir).unwrap();
+    let cfg = SimConfig::default();
+    for lockstep in [false, true] {
+        let config = ReplayConfig {
+            lockstep,
+            keep_ticks: true,
+            ..ReplayConfig::default()
+        };
+        let run = |bag: &BagReader| {
+            let mut nav = Navigator::new(loose_nav(), Box::new(OrcaRobot::new(cfg.orca))).unwrap();
+            replay(bag, &mut nav, &config).unwrap()
+        };
+        let (a, b) = (run(&plain), run(&framed));
+        assert!(b.rejected.is_empty(), "lockstep {lockstep}: {b}");
+        assert_eq!(b.inputs.get("/tf_static"), Some(&1), "{b}");
+        assert_eq!((a.ticks, a.commands), (b.ticks, b.commands), "{a}\n{b}");
+        assert_eq!(b.compared, rec.episode.steps, "{b}");
+        // The same commands up to the rounding of two rotations (and the recorded ones).
+        for (x, y) in a.tick_log.iter().zip(&b.tick_log) {
+            let (cx, cy) = (x.action_command(), y.action_command());
+            assert_eq!(cx.is_some(), cy.is_some(), "t = {}", x.time);
+            if let (Some(cx), Some(cy)) = (cx, cy) {
+                let d = (cx.vx - cy.vx).hypot(cx.vy - cy.vy);
+                assert!(d < 1e-9, "t = {}: {cx:?} vs {cy:?}", x.time);
+            }
+        }
+        assert!(b.max_delta.unwrap() < 1e-6, "{b}");
+    }
 }
 
 #[test]

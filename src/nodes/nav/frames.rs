@@ -11,9 +11,14 @@
 //! 3. A missing or too old transform (more than `transform_tolerance` behind, see
 //!    [`crate::ros::tf`]) is a [`NavError::TransformUnavailable`] naming both frames and the
 //!    failing edge: the navigator stops.
+//!
+//! [`FrameInputs`] holds what this needs between messages — the buffer and a goal held in
+//! another frame — for the node's control thread and for bag replay alike, so that a bag
+//! replays its `/tf` exactly as the node takes it live.
 
 use crate::geometry::Vec2;
-use crate::nav::{GoalInput, HumanTrack, HumansInput, InputKind, NavError};
+use crate::nav::{GoalInput, HumanTrack, HumansInput, InputKind, NavError, NavTime, Navigator};
+use crate::ros::msgs::geometry_msgs::TransformStamped;
 use crate::ros::{TfBuffer, TfError};
 
 /// A goal as it arrived: its position in its own frame, kept until replaced.
@@ -81,6 +86,118 @@ pub fn goal_to_odom(
         .map_err(|e| unavailable(InputKind::Goal, &goal.frame, odom_frame, &e))?;
     let p = pose.apply([goal.goal.x, goal.goal.y, 0.0]);
     Ok(Vec2::new(p[0], p[1]))
+}
+
+/// Whether `frame` is `odom_frame` (an empty frame id, or a leading `/`, counts as it).
+pub fn is_odom_frame(frame: &str, odom_frame: &str) -> bool {
+    let frame = frame.strip_prefix('/').unwrap_or(frame);
+    frame.is_empty() || frame == odom_frame
+}
+
+/// The TF side of a navigator's inputs: the buffer `/tf` and `/tf_static` feed, and a goal
+/// held in another frame than odom with whether the navigator holds it now.
+#[derive(Debug, Default)]
+pub struct FrameInputs {
+    tf: TfBuffer,
+    goal: Option<(FramedGoal, bool)>,
+}
+
+impl FrameInputs {
+    /// An empty buffer, no goal.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Inserts one `/tf` (or, `is_static`, `/tf_static`) message; the refused transforms.
+    pub fn insert(&mut self, transforms: &[TransformStamped], is_static: bool) -> Vec<TfError> {
+        self.tf.insert_msgs(transforms, is_static)
+    }
+
+    /// `humans`, stamped in `frame`, in `odom_frame` (unchanged when already there).
+    pub fn humans_in_odom(
+        &self,
+        humans: HumansInput,
+        frame: &str,
+        odom_frame: &str,
+        tolerance: f64,
+    ) -> Result<HumansInput, NavError> {
+        if is_odom_frame(frame, odom_frame) {
+            Ok(humans)
+        } else {
+            humans_to_odom(&self.tf, &humans, frame, odom_frame, tolerance)
+        }
+    }
+
+    /// Makes `goal` (in `frame`, received at `received`) the goal: one in odom goes to
+    /// `nav` at once, one in another frame is held and transformed at every
+    /// [`Self::refresh_goal`] from the next decision on.
+    pub fn take_goal(
+        &mut self,
+        nav: &mut Navigator,
+        goal: GoalInput,
+        frame: String,
+        received: f64,
+        odom_frame: &str,
+    ) -> Result<(), NavError> {
+        if is_odom_frame(&frame, odom_frame) {
+            self.goal = None;
+            nav.set_goal(goal, received)
+        } else {
+            let goal = FramedGoal {
+                goal,
+                frame,
+                received,
+            };
+            self.goal = Some((goal, false));
+            Ok(())
+        }
+    }
+
+    /// Forgets a goal held in another frame (the navigator's own goal is the caller's).
+    pub fn drop_goal(&mut self) {
+        self.goal = None;
+    }
+
+    /// Whether `nav` has a usable goal: its own, or the held one when its last transform
+    /// succeeded.
+    pub fn goal_held(&self, nav: &Navigator) -> bool {
+        match &self.goal {
+            None => nav.goal().is_some(),
+            Some((_, held)) => *held,
+        }
+    }
+
+    /// Re-transforms a goal held in another frame into odom for the decision at `now`: moved
+    /// within its episode while the navigator holds it, handed over anew after a failure, or
+    /// marked unusable (the robot stops) while the transform is missing or too old.
+    pub fn refresh_goal(
+        &mut self,
+        nav: &mut Navigator,
+        now: NavTime,
+        odom_frame: &str,
+        tolerance: f64,
+    ) {
+        let Some((goal, held)) = &mut self.goal else {
+            return;
+        };
+        match goal_to_odom(&self.tf, goal, odom_frame, now.stamp, tolerance) {
+            Ok(p) => {
+                if !(*held && nav.move_goal(p.x, p.y)) {
+                    let input = GoalInput {
+                        x: p.x,
+                        y: p.y,
+                        ..goal.goal
+                    };
+                    *held = nav.set_goal(input, goal.received).is_ok();
+                }
+            }
+            Err(e) => {
+                *held = false;
+                let (stamp, received) = (goal.goal.stamp, goal.received);
+                nav.invalidate(InputKind::Goal, e, stamp, received);
+            }
+        }
+    }
 }
 
 #[cfg(test)]

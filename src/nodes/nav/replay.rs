@@ -6,9 +6,12 @@
 //! How a replay works:
 //! 1. the input topics (humans — `TrackedHumanArray` or `People` —, `odom`, `goal_pose`) are
 //!    required, `cmd_vel` (`Twist` or `TwistStamped`) and `/clock` optional; every message
-//!    is decoded first, so a corrupt bag fails before anything is replayed; humans, odometry
-//!    and goal must be in `odom_frame` (or have an empty frame id): a replay has no TF, so
-//!    any other frame is not fed but counted in `rejected`, naming topic and frame;
+//!    is decoded first, so a corrupt bag fails before anything is replayed; `/tf` and
+//!    `/tf_static` feed a TF buffer as in the node ([`FrameInputs`]): humans in another
+//!    frame than `odom_frame` are transformed at their stamp, a goal in another frame is held
+//!    and re-transformed at every tick, and what cannot be transformed stops the navigator
+//!    and is counted in `rejected` (`transform_unavailable`); odometry must be in
+//!    `odom_frame` (it defines it) or is not fed but counted, naming topic and frame;
 //! 2. the bag's log time is the steady clock (the receive time of each message and
 //!    `NavTime::steady`); every input is handed to the navigator in log-time order;
 //! 3. timer mode (default): ticks every `control_period` ([`TimerSchedule`]) from the first
@@ -51,15 +54,17 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::PathBuf;
 
+use super::frames::FrameInputs;
 use super::inputs::{check_frame, goal_input, humans_input, odom_input, people_input};
 use super::outputs::command_from_twist;
 use super::schedule::{pair_time, Lockstep, PairInput, TimerSchedule};
 use super::setup::NavNodeSetup;
 use crate::bag::{BagError, BagMessage, BagReader, MessageView};
 use crate::nav::{
-    Command, GoalInput, HumansInput, NavTime, Navigator, OdomInput, TickAction, TickOutput,
-    TrackDrops,
+    Command, GoalInput, HumansInput, InputKind, NavTime, Navigator, OdomInput, TickAction,
+    TickOutput, TrackDrops,
 };
+use crate::ros::msgs::geometry_msgs::TransformStamped;
 use crate::ros::{secs_from_time, ParamSource, USE_SIM_TIME};
 
 /// Most timer ticks one replay makes (≈ 5.8 days at the default 0.25 s period); a longer
@@ -79,6 +84,10 @@ pub struct ReplayTopics {
     pub cmd_vel: String,
     /// Simulated clock, optional in the bag (default: `/clock`).
     pub clock: String,
+    /// Transforms, optional in the bag (default: `/tf`).
+    pub tf: String,
+    /// Static transforms, optional in the bag (default: `/tf_static`).
+    pub tf_static: String,
 }
 
 impl Default for ReplayTopics {
@@ -89,6 +98,8 @@ impl Default for ReplayTopics {
             goal: "/goal_pose".into(),
             cmd_vel: "/cmd_vel".into(),
             clock: "/clock".into(),
+            tf: "/tf".into(),
+            tf_static: "/tf_static".into(),
         }
     }
 }
@@ -107,7 +118,7 @@ pub enum ReplayClock {
 
 /// How a bag is replayed. The control period, timeouts and limits are the navigator's own
 /// config.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ReplayConfig {
     /// Topic names.
     pub topics: ReplayTopics,
@@ -118,10 +129,25 @@ pub struct ReplayConfig {
     pub lockstep: bool,
     /// Keep every tick in [`ReplaySummary::tick_log`] (default: `false`).
     pub keep_ticks: bool,
-    /// The frame of humans, odometry and goal (the node's `odom_frame`; empty: `odom`). A
-    /// replay has no TF: an input whose non-empty `header.frame_id` differs is not fed but
-    /// counted in [`ReplaySummary::rejected`], where the node would have transformed it.
+    /// The navigator's frame (the node's `odom_frame`; empty: `odom`): odometry must be in
+    /// it, humans and goals are transformed into it through the bag's `/tf`.
     pub odom_frame: String,
+    /// How far a lookup may lie beyond the newest transform of an edge, s (the node's
+    /// `transform_tolerance`; default `0.2`).
+    pub transform_tolerance: f64,
+}
+
+impl Default for ReplayConfig {
+    fn default() -> Self {
+        ReplayConfig {
+            topics: ReplayTopics::default(),
+            clock: ReplayClock::default(),
+            lockstep: false,
+            keep_ticks: false,
+            odom_frame: String::new(),
+            transform_tolerance: 0.2,
+        }
+    }
 }
 
 impl ReplayConfig {
@@ -147,11 +173,14 @@ impl ReplayConfig {
                 goal: t.goal_pose.as_str().to_string(),
                 cmd_vel: t.cmd_vel.as_str().to_string(),
                 clock: t.clock.as_str().to_string(),
+                tf: t.tf.as_str().to_string(),
+                tf_static: t.tf_static.as_str().to_string(),
             },
             clock,
             lockstep: setup.config.tick_on_input,
             keep_ticks: false,
             odom_frame: setup.config.odom_frame.clone(),
+            transform_tolerance: setup.config.transform_tolerance,
         }
     }
 }
@@ -229,12 +258,16 @@ pub struct ReplaySummary {
 /// One decoded message of the replayed topics (with the header stamp of a lockstep pair's
 /// half, ns).
 enum Event {
-    Humans(HumansInput, i64),
+    /// Humans, the header stamp (ns) and the frame they are in.
+    Humans(HumansInput, i64, String),
     Odom(OdomInput, i64),
-    Goal(GoalInput),
+    /// A goal and its frame.
+    Goal(GoalInput, String),
+    /// One `/tf` (`true`: `/tf_static`) message.
+    Transforms(Vec<TransformStamped>, bool),
     Clock(f64),
     Cmd(Command),
-    /// An input in a frame the replay cannot use: counted under this reason, not fed.
+    /// Odometry in another frame than the navigator's: counted under this reason, not fed.
     WrongFrame(String),
 }
 
@@ -246,7 +279,8 @@ fn wrong_type(m: &MessageView<'_>, expected: &str) -> BagError {
     }
 }
 
-/// The input's frame as the replay can use it (see [`ReplayConfig::odom_frame`]).
+/// Odometry as the replay can use it: in the navigator's frame (see
+/// [`ReplayConfig::odom_frame`]).
 fn in_frame(event: Event, topic: &str, frame_id: &str, odom_frame: &str) -> Event {
     let expected = if odom_frame.is_empty() {
         "odom"
@@ -256,7 +290,7 @@ fn in_frame(event: Event, topic: &str, frame_id: &str, odom_frame: &str) -> Even
     match check_frame("replayed input", frame_id, expected) {
         Ok(()) => event,
         Err(_) => Event::WrongFrame(format!(
-            "{topic} in frame `{frame_id}`, not `{expected}` (a replay has no TF)"
+            "{topic} in frame `{frame_id}`, not `{expected}` (odometry defines the odom frame)"
         )),
     }
 }
@@ -270,17 +304,15 @@ fn event(m: &MessageView<'_>, config: &ReplayConfig) -> Result<Event, BagError> 
     let t = m.log_time_secs();
     Ok(if topic == topics.humans {
         match msg? {
-            BagMessage::TrackedHumans(h) => in_frame(
-                Event::Humans(humans_input(&h), h.header.stamp.to_nanos()),
-                topic,
-                &h.header.frame_id,
-                frame,
+            BagMessage::TrackedHumans(h) => Event::Humans(
+                humans_input(&h),
+                h.header.stamp.to_nanos(),
+                h.header.frame_id,
             ),
-            BagMessage::People(p) => in_frame(
-                Event::Humans(people_input(&p), p.header.stamp.to_nanos()),
-                topic,
-                &p.header.frame_id,
-                frame,
+            BagMessage::People(p) => Event::Humans(
+                people_input(&p),
+                p.header.stamp.to_nanos(),
+                p.header.frame_id,
             ),
             _ => return Err(wrong_type(m, "camrl_msgs/msg/TrackedHumanArray")),
         }
@@ -296,13 +328,13 @@ fn event(m: &MessageView<'_>, config: &ReplayConfig) -> Result<Event, BagError> 
         }
     } else if topic == topics.goal {
         match msg? {
-            BagMessage::PoseStamped(g) => in_frame(
-                Event::Goal(goal_input(&g)),
-                topic,
-                &g.header.frame_id,
-                frame,
-            ),
+            BagMessage::PoseStamped(g) => Event::Goal(goal_input(&g), g.header.frame_id),
             _ => return Err(wrong_type(m, "geometry_msgs/msg/PoseStamped")),
+        }
+    } else if topic == topics.tf || topic == topics.tf_static {
+        match msg? {
+            BagMessage::Tf(tf) => Event::Transforms(tf.transforms, topic == topics.tf_static),
+            _ => return Err(wrong_type(m, "tf2_msgs/msg/TFMessage")),
         }
     } else if topic == topics.clock {
         match msg? {
@@ -357,6 +389,11 @@ pub fn replay(
     if sim_clock {
         names.push(&topics.clock);
     }
+    for t in [&topics.tf, &topics.tf_static] {
+        if has(t) {
+            names.push(t);
+        }
+    }
     let mut inputs = Vec::new();
     let mut recorded = Vec::new();
     for m in bag.messages(&names)? {
@@ -376,14 +413,23 @@ pub fn replay(
     };
     let first_input = inputs
         .iter()
-        .find(|(_, _, e)| !matches!(e, Event::Clock(_)))
+        .find(|(_, _, e)| !matches!(e, Event::Clock(_) | Event::Transforms(..)))
         .map(|(t, _, _)| *t);
     let Some(start) = first_input else {
         s.recorded_only = recorded.len();
         return Ok(s);
     };
+    let mut frames = Frames {
+        inputs: FrameInputs::new(),
+        odom_frame: if config.odom_frame.is_empty() {
+            "odom"
+        } else {
+            &config.odom_frame
+        },
+        tolerance: config.transform_tolerance,
+    };
     let slots = if config.lockstep {
-        lockstep_slots(&inputs, navigator, &mut s)
+        lockstep_slots(&inputs, navigator, &mut frames, &mut s)
     } else {
         let end = inputs
             .iter()
@@ -405,21 +451,79 @@ pub fn replay(
                 ),
             });
         }
-        timer_slots(&inputs, navigator, &mut s, sim_clock, start, end)
+        timer_slots(
+            &inputs,
+            navigator,
+            &mut frames,
+            &mut s,
+            sim_clock,
+            start,
+            end,
+        )
     };
     tally(&mut s, &slots, &recorded, start, config.keep_ticks);
     Ok(s)
 }
 
+/// The TF side of a replay, as the node's control thread has it: the buffer and a goal held
+/// in another frame, with the node's frame and tolerance.
+struct Frames<'a> {
+    inputs: FrameInputs,
+    odom_frame: &'a str,
+    tolerance: f64,
+}
+
+impl Frames<'_> {
+    /// A decision at `now`, after re-transforming a goal held in another frame.
+    fn tick(&mut self, navigator: &mut Navigator, now: NavTime) -> TickOutput {
+        self.inputs
+            .refresh_goal(navigator, now, self.odom_frame, self.tolerance);
+        navigator.tick(now)
+    }
+}
+
 /// Hands one input to the navigator at log time `t_ns` (counting it and its rejection).
-fn feed(navigator: &mut Navigator, s: &mut ReplaySummary, t_ns: u64, topic: &str, e: &Event) {
+fn feed(
+    navigator: &mut Navigator,
+    frames: &mut Frames<'_>,
+    s: &mut ReplaySummary,
+    t_ns: u64,
+    topic: &str,
+    e: &Event,
+) {
     let received = t_ns as f64 * 1e-9;
     let fed = match e {
-        Event::Humans(h, _) => navigator.set_humans(h.clone(), received).map(|drops| {
-            s.dropped_tracks.add(&drops);
-        }),
+        Event::Humans(h, _, frame) => {
+            match frames.inputs.humans_in_odom(
+                h.clone(),
+                frame,
+                frames.odom_frame,
+                frames.tolerance,
+            ) {
+                Ok(h) => navigator.set_humans(h, received).map(|drops| {
+                    s.dropped_tracks.add(&drops);
+                }),
+                // As the node: the humans input becomes unusable, the robot stops.
+                Err(err) => {
+                    navigator.invalidate(InputKind::Humans, err.clone(), h.stamp, received);
+                    Err(err)
+                }
+            }
+        }
         Event::Odom(o, _) => navigator.set_odom(*o, received),
-        Event::Goal(g) => navigator.set_goal(*g, received),
+        Event::Goal(g, frame) => {
+            frames
+                .inputs
+                .take_goal(navigator, *g, frame.clone(), received, frames.odom_frame)
+        }
+        Event::Transforms(transforms, is_static) => {
+            *s.inputs.entry(topic.to_string()).or_default() += 1;
+            let refused = frames.inputs.insert(transforms, *is_static);
+            if !refused.is_empty() {
+                *s.rejected.entry("invalid_transform".into()).or_default() += refused.len();
+            }
+            return;
+        }
         Event::WrongFrame(why) => {
             *s.inputs.entry(topic.to_string()).or_default() += 1;
             *s.rejected.entry(why.clone()).or_default() += 1;
@@ -437,6 +541,7 @@ fn feed(navigator: &mut Navigator, s: &mut ReplaySummary, t_ns: u64, topic: &str
 fn timer_slots(
     inputs: &[Input<'_>],
     navigator: &mut Navigator,
+    frames: &mut Frames<'_>,
     s: &mut ReplaySummary,
     sim_clock: bool,
     start: u64,
@@ -454,7 +559,7 @@ fn timer_slots(
             next_input += 1;
             match e {
                 Event::Clock(c) => clock = Some(*c),
-                e => feed(navigator, s, *t, topic, e),
+                e => feed(navigator, frames, s, *t, topic, e),
             }
         }
         let stamp = if sim_clock { clock } else { Some(time) };
@@ -463,7 +568,7 @@ fn timer_slots(
                 stamp,
                 steady: time,
             };
-            (stamp, navigator.tick(now))
+            (stamp, frames.tick(navigator, now))
         });
         slots.push(Slot {
             time_ns: tick_ns,
@@ -483,46 +588,48 @@ fn timer_slots(
 fn lockstep_slots(
     inputs: &[Input<'_>],
     navigator: &mut Navigator,
+    frames: &mut Frames<'_>,
     s: &mut ReplaySummary,
 ) -> Vec<Slot> {
     let timeout_ns = (navigator.config().input_timeout * 1e9).round() as u64;
     let mut lockstep = Lockstep::default();
     let mut slots: Vec<Slot> = Vec::new();
-    let mut tick = |navigator: &mut Navigator, stamp_ns: i64, t_ns: u64| {
-        let stamp = pair_time(stamp_ns);
-        let now = NavTime {
-            stamp,
-            steady: t_ns as f64 * 1e-9,
+    let mut tick =
+        |navigator: &mut Navigator, frames: &mut Frames<'_>, stamp_ns: i64, t_ns: u64| {
+            let stamp = pair_time(stamp_ns);
+            let now = NavTime {
+                stamp,
+                steady: t_ns as f64 * 1e-9,
+            };
+            if let Some(last) = slots.last_mut() {
+                last.window_end_ns = t_ns;
+            }
+            slots.push(Slot {
+                time_ns: t_ns,
+                window_end_ns: u64::MAX,
+                tick: Some((stamp, frames.tick(navigator, now))),
+            });
         };
-        if let Some(last) = slots.last_mut() {
-            last.window_end_ns = t_ns;
-        }
-        slots.push(Slot {
-            time_ns: t_ns,
-            window_end_ns: u64::MAX,
-            tick: Some((stamp, navigator.tick(now))),
-        });
-    };
     let mut last_ns: Option<u64> = None;
     for (t, topic, e) in inputs {
         // The node's receive timeout: no message for `input_timeout` releases a waiting pair.
         if let Some(last) = last_ns.filter(|l| t.saturating_sub(*l) > timeout_ns) {
             if let Some(stamp_ns) = lockstep.release() {
-                tick(navigator, stamp_ns, last.saturating_add(timeout_ns));
+                tick(navigator, frames, stamp_ns, last.saturating_add(timeout_ns));
             }
         }
         last_ns = Some(*t);
-        feed(navigator, s, *t, topic, e);
+        feed(navigator, frames, s, *t, topic, e);
         let pair = match e {
             Event::Odom(_, stamp_ns) => Some((PairInput::Odom, *stamp_ns)),
-            Event::Humans(_, stamp_ns) => Some((PairInput::Humans, *stamp_ns)),
-            Event::Goal(_) => {
+            Event::Humans(_, stamp_ns, _) => Some((PairInput::Humans, *stamp_ns)),
+            Event::Goal(..) => {
                 if let Some(stamp_ns) = lockstep.release() {
-                    tick(navigator, stamp_ns, *t);
+                    tick(navigator, frames, stamp_ns, *t);
                 }
                 None
             }
-            Event::Clock(_) | Event::Cmd(_) | Event::WrongFrame(_) => None,
+            Event::Clock(_) | Event::Cmd(_) | Event::WrongFrame(_) | Event::Transforms(..) => None,
         };
         if let Some((input, stamp_ns)) = pair {
             let now = NavTime {
@@ -531,12 +638,12 @@ fn lockstep_slots(
             };
             let no_goal_yet = navigator.input_ages(now).goal.is_none();
             if let Some(stamp_ns) = lockstep.on_pair_input(input, stamp_ns, no_goal_yet) {
-                tick(navigator, stamp_ns, *t);
+                tick(navigator, frames, stamp_ns, *t);
             }
         }
     }
     if let (Some(last), Some(stamp_ns)) = (last_ns, lockstep.release()) {
-        tick(navigator, stamp_ns, last.saturating_add(timeout_ns));
+        tick(navigator, frames, stamp_ns, last.saturating_add(timeout_ns));
     }
     slots
 }

@@ -226,7 +226,7 @@ impl Control {
         }
         if let Some(why) = invalid_goal(&input) {
             // The robot stops as for an invalid `goal_pose`: the previous goal is gone.
-            self.framed_goal = None;
+            self.frames.drop_goal();
             self.nav.clear_goal();
             self.count_invalid("invalid_goal", &why);
             self.send_action(ActionUpdate::Finished {
@@ -248,7 +248,7 @@ impl Control {
         if self.action_goal.as_ref().map(|g| g.id) != Some(id) {
             return;
         }
-        self.framed_goal = None;
+        self.frames.drop_goal();
         self.nav.clear_goal();
         // In lockstep the next pair gets its zero: one `cmd_vel` per simulated step.
         if self.commands_enabled && !self.config.tick_on_input {
@@ -263,10 +263,7 @@ impl Control {
     /// After a decision at `now`: success, feedback when due, or the end of a goal whose
     /// frame never transformed (step 2 of the module docs).
     pub(super) fn after_tick_action(&mut self, now: NavTime) {
-        let held = match &self.framed_goal {
-            None => self.nav.goal().is_some(),
-            Some((_, held)) => *held,
-        };
+        let held = self.frames.goal_held(&self.nav);
         let reached = self.nav.is_goal_reached();
         let pose = self.odom.is_some();
         let Some(goal) = self.action_goal.as_mut() else {
@@ -278,7 +275,7 @@ impl Control {
             AfterTick::Succeed => self.end_action_goal(GoalEnd::Succeeded),
             AfterTick::Abort(why) => {
                 // The goal is dropped with its action: the robot stays stopped.
-                self.framed_goal = None;
+                self.frames.drop_goal();
                 self.nav.clear_goal();
                 self.count_invalid("invalid_goal", &why);
                 self.end_action_goal(GoalEnd::Aborted(why));

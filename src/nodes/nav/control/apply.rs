@@ -6,7 +6,6 @@
 //! Apart from the loop (`mod.rs`) because this is where messages meet state: everything that
 //! can be wrong with an input is counted and logged (throttled) here, never panicked on.
 
-use super::super::frames::{goal_to_odom, humans_to_odom, FramedGoal};
 use super::super::navigate_action::GoalEnd;
 use super::super::schedule::{pair_time, PairInput};
 use super::{nan_odom, slot, Control, Event};
@@ -36,13 +35,16 @@ impl Control {
             } => {
                 self.rejections[slot(InputKind::Humans)] = None;
                 self.humans_received = Some(received);
-                let input = if self.is_odom_frame(&frame) {
-                    Ok(input)
-                } else {
-                    let tolerance = self.config.transform_tolerance;
-                    humans_to_odom(&self.tf, &input, &frame, &self.config.odom_frame, tolerance)
-                        .map_err(|e| (e, input.stamp))
-                };
+                let stamp = input.stamp;
+                let input = self
+                    .frames
+                    .humans_in_odom(
+                        input,
+                        &frame,
+                        &self.config.odom_frame,
+                        self.config.transform_tolerance,
+                    )
+                    .map_err(|e| (e, stamp));
                 match input.map(|h| self.nav.set_humans(h, received)) {
                     Ok(Ok(drops)) => self.count_drops(&drops),
                     Ok(Err(e)) => self.count_invalid("invalid_humans", &e.to_string()),
@@ -79,7 +81,7 @@ impl Control {
                 transforms,
                 is_static,
             } => {
-                let refused = self.tf.insert_msgs(&transforms, is_static);
+                let refused = self.frames.insert(&transforms, is_static);
                 self.counters.rejected_transforms += refused.len() as u64;
                 if let Some(e) = refused.first() {
                     if let Some(n) = self.throttle.allow("invalid_transform") {
@@ -114,23 +116,20 @@ impl Control {
         received: f64,
     ) -> Result<(), String> {
         self.rejections[slot(InputKind::Goal)] = None;
-        let taken = if self.is_odom_frame(&frame) {
-            self.framed_goal = None;
-            self.nav.set_goal(input, received).map_err(|e| {
+        let taken = self
+            .frames
+            .take_goal(
+                &mut self.nav,
+                input,
+                frame,
+                received,
+                &self.config.odom_frame,
+            )
+            .map_err(|e| {
                 let e = e.to_string();
                 self.count_invalid("invalid_goal", &e);
                 e
-            })
-        } else {
-            // Transformed at the next decision, and at every one after it.
-            let goal = FramedGoal {
-                goal: input,
-                frame,
-                received,
-            };
-            self.framed_goal = Some((goal, false));
-            Ok(())
-        };
+            });
         if let Some(stamp_ns) = self.lockstep.release() {
             self.tick_pair(stamp_ns);
         }
@@ -187,7 +186,7 @@ impl Control {
                 self.nav.set_humans(invalid, received).map(|_| ())
             }
             InputKind::Goal => {
-                self.framed_goal = None;
+                self.frames.drop_goal();
                 let invalid = GoalInput {
                     stamp: f64::NAN,
                     x: f64::NAN,
@@ -229,42 +228,11 @@ impl Control {
         });
     }
 
-    /// Whether `frame` is the odom frame (an empty frame id counts as the default frame).
-    fn is_odom_frame(&self, frame: &str) -> bool {
-        let frame = frame.strip_prefix('/').unwrap_or(frame);
-        frame.is_empty() || frame == self.config.odom_frame
-    }
-
-    /// Re-transforms a goal held in another frame into odom for the decision at `now`: moved
-    /// within its episode while the navigator holds it, handed over anew after a failure, or
-    /// marked unusable (the robot stops) while the transform is missing or too old.
+    /// Re-transforms a goal held in another frame into odom for the decision at `now`
+    /// (`frames::FrameInputs::refresh_goal`).
     pub(super) fn refresh_goal(&mut self, now: NavTime) {
-        let Some((goal, held)) = &mut self.framed_goal else {
-            return;
-        };
         let tolerance = self.config.transform_tolerance;
-        match goal_to_odom(
-            &self.tf,
-            goal,
-            &self.config.odom_frame,
-            now.stamp,
-            tolerance,
-        ) {
-            Ok(p) => {
-                if !(*held && self.nav.move_goal(p.x, p.y)) {
-                    let input = GoalInput {
-                        x: p.x,
-                        y: p.y,
-                        ..goal.goal
-                    };
-                    *held = self.nav.set_goal(input, goal.received).is_ok();
-                }
-            }
-            Err(e) => {
-                *held = false;
-                let (stamp, received) = (goal.goal.stamp, goal.received);
-                self.nav.invalidate(InputKind::Goal, e, stamp, received);
-            }
-        }
+        self.frames
+            .refresh_goal(&mut self.nav, now, &self.config.odom_frame, tolerance);
     }
 }

@@ -46,7 +46,7 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use super::frames::FramedGoal;
+use super::frames::FrameInputs;
 use super::lifecycle::Gate;
 use super::navigate_action::GoalEnd;
 use super::params::NavNodeConfig;
@@ -54,7 +54,7 @@ use super::schedule::{Lockstep, TimerSchedule};
 use super::subscriptions::InputCounts;
 use super::throttle::{LogThrottle, LOG_PERIOD};
 use crate::nav::{Command, HumanTrack, InputKind, NavTime, Navigator, OdomInput, TickAction};
-use crate::ros::{RosClock, TfBuffer};
+use crate::ros::RosClock;
 
 pub(super) use action_goal::ActionLink;
 pub(super) use events::Event;
@@ -79,12 +79,9 @@ pub(super) struct Control {
     humans: Vec<HumanTrack>,
     humans_received: Option<f64>,
     odom: Option<OdomInput>,
-    /// `/tf` and `/tf_static`, for humans and goals in other frames than odom.
-    tf: TfBuffer,
-    /// The goal in its own frame when that is not odom (re-transformed every decision), and
-    /// whether the navigator holds it (false until a transform succeeded, and after a failed
-    /// one).
-    framed_goal: Option<(FramedGoal, bool)>,
+    /// `/tf` and `/tf_static`, and the goal in its own frame when that is not odom
+    /// (re-transformed every decision), for humans and goals in other frames than odom.
+    frames: FrameInputs,
     /// Per input (odom, humans, goal): why the node rejected its newest message.
     rejections: [Option<String>; 3],
     lockstep: Lockstep,
@@ -145,8 +142,7 @@ impl Control {
             humans: Vec::new(),
             humans_received: None,
             odom: None,
-            tf: TfBuffer::new(),
-            framed_goal: None,
+            frames: FrameInputs::new(),
             rejections: [None, None, None],
             lockstep: Lockstep::default(),
             counters: Counters::default(),
