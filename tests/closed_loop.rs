@@ -239,7 +239,7 @@ fn assert_case_by_case(over_dds: &EvalReport, in_process: &EvalReport) {
 fn orca_over_dds_reproduces_the_in_process_evaluation_case_by_case() {
     let dir = tempfile::tempdir().expect("tmp");
     let policy = NavPolicy::Orca;
-    let over_dds = closed_loop(150, &policy, dir.path());
+    let over_dds = closed_loop(52, &policy, dir.path());
     let in_process = reference(&policy, &dir.path().join("in_process.json"));
     assert_case_by_case(&over_dds, &in_process);
     // ORCA reaches most goals of the paper's 5-human circle: the loop really drives.
@@ -269,7 +269,7 @@ fn learned_cam_rl_over_dds_reproduces_the_in_process_evaluation_case_by_case() {
         path
     };
     let policy = NavPolicy::Learned(model);
-    let over_dds = closed_loop(151, &policy, dir.path());
+    let over_dds = closed_loop(53, &policy, dir.path());
     let in_process = reference(&policy, &dir.path().join("in_process.json"));
     assert_case_by_case(&over_dds, &in_process);
 }

@@ -2,7 +2,7 @@
 //! (`scripts/cyclone_peer.py`, PyPI `cyclonedds` in `.venv`) publishes `/clock`, odometry,
 //! tracked humans and a goal, and decodes `cmd_vel` (Twist, then TwistStamped), the markers
 //! and the diagnostics of an in-process node with `use_sim_time`. The peer prints a JSON
-//! verdict; the test checks it. Domains 120–121; ≤ 10 s each.
+//! verdict; the test checks it. Domains 50–51; ≤ 10 s each.
 //!
 //! The test command installs the peer (`scripts/setup.sh`); a missing venv or `cyclonedds`
 //! is a failure with the reason, never a skip. Run inside a loopback-only network namespace;
@@ -110,10 +110,10 @@ async fn cyclone_peer_drives_camrl_nav(domain: u16, stamped: bool) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn cyclone_dds_peer_exchanges_twist_markers_and_diagnostics_with_camrl_nav() {
-    cyclone_peer_drives_camrl_nav(120, false).await;
+    cyclone_peer_drives_camrl_nav(50, false).await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn cyclone_dds_peer_decodes_twist_stamped_in_sim_time() {
-    cyclone_peer_drives_camrl_nav(121, true).await;
+    cyclone_peer_drives_camrl_nav(51, true).await;
 }

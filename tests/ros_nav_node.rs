@@ -1,11 +1,13 @@
 //! The `camrl_nav` node over loopback DDS: in-process nodes fed by a test participant
 //! (watchdog, goal, invalid input, stamped output, a model file, `people` input, names), the
 //! `camrl_nav` binary as a subprocess (`--ros-args`, parameter files, remapping, namespaces,
-//! error exits, SIGTERM), the managed-node lifecycle (`lifecycle.rs`, domain 120), the
-//! `navigate_to_pose` action (`navigate_action.rs`, domains 121–122), faults (`faults.rs`,
-//! 140–142), the command property under random input sequences (`live_property.rs`, 61),
-//! and the parameter docs. Domain ids 100–142 and 61, one per test; every
-//! wait is bounded (≤ 10 s). Run inside a loopback-only network namespace (DESIGN §8).
+//! error exits, SIGTERM), the managed-node lifecycle (`lifecycle.rs`, domain 30), the
+//! `navigate_to_pose` action (`navigate_action.rs`, domains 31–32), faults (`faults.rs`,
+//! 44–46), the command property under random input sequences (`live_property.rs`, 61),
+//! and the parameter docs. Domain ids 10–22, 30–32, 44–46 and 61, one per test: below 102,
+//! so that their RTPS ports (7400 + 250·id + …) stay below Linux's ephemeral port range
+//! (32768–60999), where another socket of the test binary could hold one. Every wait is
+//! bounded (≤ 10 s). Run inside a loopback-only network namespace (DESIGN §8).
 //!
 //! `policy: orca` keeps these tests independent of a trained model; one test writes a tiny
 //! random CAM-RL model file.
@@ -39,7 +41,7 @@ use harness::{
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn watchdog_sends_one_zero_when_inputs_stop_then_silence_then_resumes() {
-    const DOMAIN: u16 = 100;
+    const DOMAIN: u16 = 10;
     let mut rig = Rig::start(DOMAIN, &fast(&[]));
     let cmds = rig.cmd_vel();
     let diags = rig.diagnostics();
@@ -101,7 +103,7 @@ async fn watchdog_sends_one_zero_when_inputs_stop_then_silence_then_resumes() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn reaching_the_goal_sends_one_zero_and_then_nothing() {
-    const DOMAIN: u16 = 101;
+    const DOMAIN: u16 = 11;
     let mut rig = Rig::start(DOMAIN, &fast(&[]));
     let cmds = rig.cmd_vel();
     let diags = rig.diagnostics();
@@ -137,7 +139,7 @@ async fn reaching_the_goal_sends_one_zero_and_then_nothing() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_goal_sent_once_keeps_the_robot_driving_with_the_default_goal_timeout() {
-    const DOMAIN: u16 = 109;
+    const DOMAIN: u16 = 19;
     let mut rig = Rig::start(DOMAIN, &fast_one_shot_goal());
     let cmds = rig.cmd_vel();
     let diags = rig.diagnostics();
@@ -216,7 +218,7 @@ impl RosMessage for TruncatedHumans {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_nan_track_is_dropped_and_undecodable_input_stops_the_robot_without_killing_the_node() {
-    const DOMAIN: u16 = 102;
+    const DOMAIN: u16 = 12;
     // A long input timeout: a stop within it comes from the rejection, not from staleness.
     let mut rig = Rig::start(
         DOMAIN,
@@ -324,7 +326,7 @@ async fn a_nan_track_is_dropped_and_undecodable_input_stops_the_robot_without_ki
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn commanding_into_an_unmatched_cmd_vel_is_reported() {
-    const DOMAIN: u16 = 111;
+    const DOMAIN: u16 = 21;
     // No one subscribes `/cmd_vel` (as with a wrong remapping): diagnostics say so.
     let mut rig = Rig::start(DOMAIN, &fast(&[("diagnostics_period", d(0.0))]));
     let diags = rig.diagnostics();
@@ -358,7 +360,7 @@ async fn humans_in_base_link_and_a_goal_in_map_go_through_tf_and_a_stalled_tf_st
     use camrl::ros::msgs::tf2_msgs::TFMessage;
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
-    const DOMAIN: u16 = 112;
+    const DOMAIN: u16 = 22;
     let mut rig = Rig::start(DOMAIN, &fast(&[("diagnostics_period", d(0.0))]));
     let cmds = rig.cmd_vel();
     let diags = rig.diagnostics();
@@ -479,7 +481,7 @@ async fn humans_in_base_link_and_a_goal_in_map_go_through_tf_and_a_stalled_tf_st
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn stamped_cmd_vel_carries_the_base_frame_and_the_decision_time() {
-    const DOMAIN: u16 = 103;
+    const DOMAIN: u16 = 13;
     let mut rig = Rig::start(DOMAIN, &fast(&[("enable_stamped_cmd_vel", b(true))]));
     let cmds = Collected::start(
         rig.peer
@@ -510,7 +512,7 @@ async fn a_model_file_drives_the_node_and_its_attention_reaches_the_markers() {
     use camrl::policy::nets::NetConfig;
     use camrl::policy::{ModelMetadata, ValueModel};
     use camrl::sim::{Preset, ScenarioKind};
-    const DOMAIN: u16 = 104;
+    const DOMAIN: u16 = 14;
     tch::set_num_threads(1);
     let dir = tempfile::tempdir().expect("tmp");
     let path = dir.path().join("tiny_cam_rl.safetensors");
@@ -572,7 +574,7 @@ async fn a_model_file_drives_the_node_and_its_attention_reaches_the_markers() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn people_msgs_input_drives_the_node() {
-    const DOMAIN: u16 = 105;
+    const DOMAIN: u16 = 15;
     let mut rig = Rig::start(DOMAIN, &fast(&[("input_format", s("people"))]));
     assert_eq!(rig.nav.setup().topics.humans.as_str(), "/people");
     let cmds = rig.cmd_vel();
@@ -612,7 +614,7 @@ async fn people_msgs_input_drives_the_node() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn namespace_and_remapping_move_every_topic() {
-    const DOMAIN: u16 = 106;
+    const DOMAIN: u16 = 16;
     let args = RosArgs::parse([
         "camrl_nav",
         "--ros-args",
@@ -655,7 +657,7 @@ async fn namespace_and_remapping_move_every_topic() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn lockstep_decides_exactly_once_per_stamped_pair() {
-    const DOMAIN: u16 = 107;
+    const DOMAIN: u16 = 17;
     let mut rig = Rig::start(
         DOMAIN,
         &[

@@ -95,12 +95,12 @@ impl Drop for Proc {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_binary_runs_with_ros_args_remaps_and_stops_cleanly_on_sigterm() {
-    signal_while_driving("TERM", 108, "/robot1", "/base/cmd").await;
+    signal_while_driving("TERM", 18, "/robot1", "/base/cmd").await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_binary_sends_a_final_zero_on_sigint() {
-    signal_while_driving("INT", 110, "/robot2", "/robot2/cmd_vel").await;
+    signal_while_driving("INT", 20, "/robot2", "/robot2/cmd_vel").await;
 }
 
 /// `rcl_interfaces/msg/Log`, as `/rosout` carries it: the test's own mirror.

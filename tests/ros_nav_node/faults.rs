@@ -4,7 +4,7 @@
 //! vanishing (a killed simulator) and a new one appearing (its restart). Each time the robot
 //! gets exactly one zero within `input_timeout` + one period (+ delivery slack), then nothing,
 //! ERROR diagnostics naming the input, and commands again once inputs are back. Domain ids
-//! 140–142; every wait bounded (`WAIT`).
+//! 44–46; every wait bounded (`WAIT`).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -97,7 +97,7 @@ fn error_says(diags: &Collected<DiagnosticArray>, since: Instant, needle: &str) 
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn odometry_or_humans_stopping_alone_stops_the_robot_and_it_recovers() {
-    const DOMAIN: u16 = 140;
+    const DOMAIN: u16 = 44;
     let mut rig = Rig::start(DOMAIN, &fast(&[]));
     let cmds = rig.cmd_vel();
     let diags = rig.diagnostics();
@@ -131,7 +131,7 @@ async fn odometry_or_humans_stopping_alone_stops_the_robot_and_it_recovers() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_node_started_before_its_peers_stays_silent_then_commands_when_they_join() {
-    const DOMAIN: u16 = 141;
+    const DOMAIN: u16 = 45;
     let mut rig = Rig::start(DOMAIN, &fast(&[]));
     let cmds = rig.cmd_vel();
     let diags = rig.diagnostics();
@@ -169,7 +169,7 @@ async fn a_node_started_before_its_peers_stays_silent_then_commands_when_they_jo
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_vanished_publisher_stops_the_robot_and_its_restart_resumes_it() {
-    const DOMAIN: u16 = 142;
+    const DOMAIN: u16 = 46;
     let mut rig = Rig::start(DOMAIN, &fast(&[]));
     let cmds = rig.cmd_vel();
     let diags = rig.diagnostics();

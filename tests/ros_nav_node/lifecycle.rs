@@ -1,7 +1,7 @@
 //! `camrl_nav` as a managed node over loopback DDS: with `autostart: false` it starts
 //! unconfigured and silent; `~/change_state` (a ros2-client service client, Enhanced
 //! mapping, as rclcpp on Fast DDS) brings it up and down; `~/get_state` and the other
-//! queries answer at every step; `~/transition_event` reports each step. Domain 120.
+//! queries answer at every step; `~/transition_event` reports each step. Domain 30.
 
 use std::time::{Duration, Instant};
 
@@ -70,7 +70,7 @@ fn value(a: &DiagnosticArray, key: &str) -> Option<String> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_managed_node_is_silent_until_activated_and_sends_one_zero_when_deactivated() {
-    const DOMAIN: u16 = 120;
+    const DOMAIN: u16 = 30;
     let mut rig = Rig::start(DOMAIN, &fast(&[("autostart", b(false))]));
     let cmds = rig.cmd_vel();
     let diags = rig.diagnostics();

@@ -4,7 +4,7 @@
 //! the goal; cancel (Canceled, then a zero `cmd_vel`); a second goal that succeeds when the
 //! odometry reaches it; a third replaced by a `goal_pose` message (Aborted); a goal in an
 //! unknown frame (Aborted with the reason); with the lifecycle, a goal rejected while
-//! unconfigured and one aborted by `deactivate`. Domains 121 and 122; every wait bounded by
+//! unconfigured and one aborted by `deactivate`. Domains 31 and 32; every wait bounded by
 //! `WAIT`.
 
 use std::sync::{Arc, Mutex};
@@ -149,7 +149,7 @@ fn scene(robot: (f64, f64), publish_goal: bool) -> Scene {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn navigate_to_pose_gives_feedback_cancels_succeeds_and_aborts() {
-    const DOMAIN: u16 = 121;
+    const DOMAIN: u16 = 31;
     // No goal_timeout: an action goal holds until reached, canceled or replaced.
     let mut rig = Rig::start(DOMAIN, &fast_one_shot_goal());
     let cmds = rig.cmd_vel();
@@ -293,7 +293,7 @@ async fn navigate_to_pose_is_rejected_while_inactive_and_aborted_by_deactivate()
         call, client as service_client, matched as service_matched, transition,
     };
     use camrl::ros::msgs::lifecycle_msgs::{ChangeState, Transition};
-    const DOMAIN: u16 = 122;
+    const DOMAIN: u16 = 32;
     let mut overrides = fast_one_shot_goal();
     overrides.push(("autostart", b(false)));
     let mut rig = Rig::start(DOMAIN, &overrides);
