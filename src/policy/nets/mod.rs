@@ -15,6 +15,7 @@ pub mod lstm_rl;
 pub mod mlp;
 pub mod sarl;
 
+use crate::range::{Range, RangeError};
 use serde::{Deserialize, Serialize};
 use tch::{nn, TchError, Tensor};
 
@@ -91,6 +92,9 @@ pub trait ValueNet: Send {
 /// checked, and CAM-RL at H = 1024 already holds about 20 M parameters.
 pub const MAX_LAYER_DIM: i64 = 1024;
 
+/// The valid layer sizes, `[1, MAX_LAYER_DIM]`, as the crate's one range type.
+pub const LAYER_DIM: Range = Range::closed(1.0, MAX_LAYER_DIM as f64);
+
 /// Most hidden layers one list of a configuration may have (the defaults have 1–3). Same
 /// reason: a model file whose metadata listed 160 layers of 1024 made its reader allocate
 /// 0.8 GB before refusing the file, 10 000 layers would be 40 GB — a crash of the node, not an
@@ -125,17 +129,15 @@ impl Default for NetConfig {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum NetConfigError {
-    /// A layer size is outside `1..=MAX_LAYER_DIM`.
-    #[error("{architecture:?}: `{field}` = {value} is out of range [1, {max}]")]
+    /// A layer size is outside [`LAYER_DIM`].
+    #[error("{architecture:?}: `{field}` = {} is outside {}", error.value, error.range)]
     DimOutOfRange {
         /// Architecture of the configuration.
         architecture: NetKind,
         /// Field (with index for lists, e.g. `mlp1_dims[1]`).
         field: String,
-        /// Offending value.
-        value: i64,
-        /// Upper bound ([`MAX_LAYER_DIM`]).
-        max: i64,
+        /// The value and [`LAYER_DIM`] (named `layer size`).
+        error: RangeError,
     },
     /// CAM-RL's own check failed.
     #[error("CamRl: {0}")]
@@ -190,16 +192,13 @@ impl NetConfig {
     pub fn validate(&self) -> Result<(), NetConfigError> {
         let arch = self.kind();
         let check = |field: String, value: i64| {
-            if (1..=MAX_LAYER_DIM).contains(&value) {
-                Ok(())
-            } else {
-                Err(NetConfigError::DimOutOfRange {
+            LAYER_DIM
+                .check("layer size", value as f64)
+                .map_err(|error| NetConfigError::DimOutOfRange {
                     architecture: arch,
                     field,
-                    value,
-                    max: MAX_LAYER_DIM,
+                    error,
                 })
-            }
         };
         let check_len = |field: &'static str, dims: &[i64]| {
             if dims.len() > MAX_LAYERS {
