@@ -16,6 +16,7 @@
   <!-- The nodes speak DDS through ros2-client (no rclcpp/rclrs): no ROS package is needed to
        build. Messages are mirrored in Rust (msg/ and src/ros/msgs/); the message packages are
        listed so that ros2 topic / RViz on the robot can decode what the nodes publish. -->
+  <exec_depend>camrl_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>nav2_msgs</exec_depend>

@@ -87,7 +87,9 @@ fn colcon_build(ws: &Path) -> PathBuf {
         .arg(ws.join("build"))
         .arg("--install-base")
         .arg(ws.join("install"))
-        .arg("--cargo-args");
+        // cargo-ament-build installs a binary only when its `required-features` are named
+        // (it does not know the default ones): `ros` for the two nodes.
+        .args(["--cargo-args", "--features", "ros"]);
     if profile == "release" {
         cmd.arg("--release");
     }
