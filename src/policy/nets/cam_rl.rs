@@ -30,6 +30,7 @@
 
 use super::gru::{BiGru, ZeroStateGruCell};
 use super::{NetKind, StateBatch, ValueNet, HUMAN_DIM, ROBOT_DIM};
+use crate::range::{Range, RangeError};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use tch::{nn, Kind, TchError, Tensor};
@@ -81,17 +82,13 @@ impl Default for CamRlConfig {
 }
 
 /// An invalid [`CamRlConfig`].
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum CamRlConfigError {
-    /// A width is not positive.
-    #[error("`{name}` has a non-positive width {value}")]
-    NonPositive {
-        /// Field name.
-        name: &'static str,
-        /// Offending width.
-        value: i64,
-    },
+    /// A width below 1 (the crate's one range error; the upper bound is
+    /// [`super::NetConfig::validate`]'s).
+    #[error("{0} (a layer width)")]
+    OutOfRange(#[from] RangeError),
 }
 
 impl CamRlConfig {
@@ -104,8 +101,8 @@ impl CamRlConfig {
             ("score_dims", &self.score_dims),
         ];
         for (name, dims) in fields {
-            if let Some(&value) = dims.iter().find(|&&d| d < 1) {
-                return Err(CamRlConfigError::NonPositive { name, value });
+            for &d in dims {
+                Range::closed_open(1.0, f64::INFINITY).check(name, d as f64)?;
             }
         }
         Ok(())
@@ -402,10 +399,11 @@ mod tests {
         };
         assert_eq!(
             bad.validate(),
-            Err(CamRlConfigError::NonPositive {
+            Err(CamRlConfigError::OutOfRange(RangeError {
                 name: "value_dims",
-                value: 0
-            })
+                value: 0.0,
+                range: Range::closed_open(1.0, f64::INFINITY),
+            }))
         );
         let yaml: CamRlConfig = serde_yaml_ng::from_str("attention: scalar").unwrap();
         assert_eq!(
