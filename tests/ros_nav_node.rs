@@ -4,7 +4,8 @@
 //! error exits, SIGTERM), the managed-node lifecycle (`lifecycle.rs`, domain 30), the
 //! `navigate_to_pose` action (`navigate_action.rs`, domains 31–32), faults (`faults.rs`,
 //! 44–46), the command property under random input sequences (`live_property.rs`, 61),
-//! and the parameter docs. Domain ids 10–22, 30–32, 44–46 and 61, one per test: below 102,
+//! the parameter services in both service mappings (`params.rs`, 23) and the parameter
+//! docs. Domain ids 10–23, 30–32, 44–46 and 61, one per test: below 102,
 //! so that their RTPS ports (7400 + 250·id + …) stay below Linux's ephemeral port range
 //! (32768–60999), where another socket of the test binary could hold one. Every wait is
 //! bounded (≤ 10 s). Run inside a loopback-only network namespace (DESIGN §8).
@@ -18,6 +19,7 @@ mod harness;
 mod lifecycle;
 mod live_property;
 mod navigate_action;
+mod params;
 
 use std::time::{Duration, Instant};
 

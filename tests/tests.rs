@@ -14,7 +14,7 @@ mod train_smoke;
 // ROS 2 over loopback DDS: Twist round trips camrl -> camrl and Cyclone DDS -> camrl on resolved topics (5 s timeouts).
 #[cfg(feature = "ros")]
 mod ros_pubsub;
-// The camrl_nav node over loopback DDS: watchdog, one-shot goal, dropped tracks, invalid input, TF (base_link humans, map goal, stalled /tf), unmatched cmd_vel, lockstep, model file, names, the binary's --ros-args, exit codes, final zero on SIGINT/SIGTERM, /rosout, lifecycle (autostart false, change_state up and down, get_state, transition events), the navigate_to_pose action (feedback, cancel, success, preemption, invalid goals), param docs.
+// The camrl_nav node over loopback DDS: watchdog, one-shot goal, dropped tracks, invalid input, TF (base_link humans, map goal, stalled /tf), unmatched cmd_vel, lockstep, model file, names, the binary's --ros-args, exit codes, final zero on SIGINT/SIGTERM, /rosout, lifecycle (autostart false, change_state up and down, get_state, transition events), the navigate_to_pose action (feedback, cancel, success, preemption, invalid goals), parameter services in both service mappings (describe with ranges, list, get, a set obeyed, static refused), param docs.
 #[cfg(feature = "ros")]
 mod ros_nav_node;
 // camrl_nav against Cyclone DDS (Python peer, scripts/cyclone_peer.py): sim-time inputs in; Twist/TwistStamped, markers, diagnostics decoded out.

@@ -59,13 +59,14 @@ pub use names::{
     validate_topic_name, NameError, NameKind, NameResolver, NodeIdentity, RemapRule, TopicName,
 };
 pub use params::{
-    describe_params, markdown_table, params_yaml, validate_specs, DefaultValue, ParamError,
-    ParamKind, ParamSet, ParamSource, ParamSpec, ParamValidator, ParamValue, USE_SIM_TIME,
+    describe_params, descriptor, markdown_table, params_yaml, type_code, validate_specs,
+    ApplyParams, DefaultValue, ParamError, ParamKind, ParamServices, ParamSet, ParamSource,
+    ParamSpec, ParamState, ParamValidator, ParamValue, USE_SIM_TIME,
 };
 pub use participant::{
     create_action_client, create_action_server, create_client, create_publisher, create_server,
-    create_subscription, new_node, ActionClientOf, ActionServerOf, DdsConfig, DiscoveryRange,
-    ParticipantError, MAX_DOMAIN_ID,
+    create_subscription, new_node, serve_requests, ActionClientOf, ActionServerOf, DdsConfig,
+    DiscoveryRange, ParticipantError, MAX_DOMAIN_ID,
 };
 pub use ros_args::{NameOverride, NamePart, RosArgs, RosArgsError};
 pub use tf::{Isometry, TfBuffer, TfError};

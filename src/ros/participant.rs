@@ -84,7 +84,7 @@ pub enum ParticipantError {
     Name(#[from] NameError),
 }
 
-fn create_error(what: impl Into<String>, e: impl std::fmt::Display) -> ParticipantError {
+pub(crate) fn create_error(what: impl Into<String>, e: impl std::fmt::Display) -> ParticipantError {
     ParticipantError::Create {
         what: what.into(),
         reason: e.to_string(),
@@ -259,6 +259,38 @@ pub fn create_server<S: RosService>(
         qos.clone(),
     )
     .map_err(|e| create_error(format!("service server {name} ({})", S::type_name()), e))
+}
+
+/// Answers every request of `server` with `answer` until the task is aborted or the server
+/// closes; `what` names it in the log. A request that cannot be read is logged once per 100
+/// (a broken peer must not flood the log) and skipped.
+pub async fn serve_requests<Req, Resp>(
+    server: Server<Req, Resp>,
+    what: String,
+    mut answer: impl FnMut(Req) -> Resp + Send,
+) where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    let mut failures = 0u64;
+    loop {
+        match server.async_receive_request().await {
+            Ok((id, request)) => {
+                let response = answer(request);
+                if let Err(e) = server.async_send_response(id, response).await {
+                    log::warn!("{what}: cannot send the response: {e:?}");
+                }
+            }
+            Err(ros2_client::ReadError::Closed) => return,
+            Err(e) => {
+                if failures.is_multiple_of(100) {
+                    log::warn!("{what}: bad request ({failures} before): {e}");
+                }
+                failures += 1;
+                tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+            }
+        }
+    }
 }
 
 /// A client of the service `S` at `name`: [`create_server`]'s counterpart.

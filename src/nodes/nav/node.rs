@@ -54,7 +54,7 @@ use tokio::task::JoinHandle;
 use super::control::{ActionLink, CmdVelPublisher, Control, Event, Identity, Outputs};
 use super::lifecycle::transition_callback;
 use super::navigate_action;
-use super::param_updates::parameter_action;
+use super::param_updates::apply_params;
 use super::params::InputFormat;
 use super::setup::{build_policy, NavNodeError, NavNodeSetup};
 use super::subscriptions::{
@@ -74,7 +74,7 @@ use crate::ros::msgs::visualization_msgs::MarkerArray;
 use crate::ros::rosout;
 use crate::ros::{
     create_action_server, create_clock_subscription, create_publisher, create_subscription,
-    follow_clock, new_node, qos, RosClock,
+    follow_clock, new_node, qos, ParamServices, ParamState, RosClock,
 };
 use crate::sim::RobotPolicy;
 
@@ -99,6 +99,8 @@ pub struct NavNode {
     spinner: Option<JoinHandle<()>>,
     node: Option<Arc<Node>>,
     lifecycle: LifecycleServer,
+    /// The parameter services (`ros::ParamServices`): describe with ranges, both mappings.
+    params: Option<ParamServices>,
 }
 
 impl std::fmt::Debug for NavNode {
@@ -128,12 +130,18 @@ impl NavNode {
         let config = setup.config.clone();
         let nav = Navigator::new(config.nav.clone(), policy)?;
         let (tx, rx) = sync_channel(EVENT_QUEUE);
-        let options = NodeOptions::new().enable_rosout(setup.rosout);
-        let options = setup
-            .params
-            .declare_on(options)
-            .parameter_set_action(parameter_action(setup.params.clone(), tx.clone()));
+        // The parameter services are camrl's own (`ParamServices`, below), not ros2-client's.
+        let options = NodeOptions::new()
+            .enable_rosout(setup.rosout)
+            .start_parameter_services(false);
+        let options = setup.params.declare_on(options);
         let mut node = new_node(context, &setup.identity, options)?;
+        let params = ParamServices::start(
+            context,
+            &mut node,
+            &setup.identity.fully_qualified_name(),
+            ParamState::new(setup.params.clone(), apply_params(tx.clone())),
+        )?;
         if setup.rosout {
             rosout::attach(
                 &setup.identity.fully_qualified_name(),
@@ -311,6 +319,7 @@ impl NavNode {
             spinner: Some(spinner),
             node: Some(node),
             lifecycle,
+            params: Some(params),
         })
     }
 
@@ -333,6 +342,7 @@ impl NavNode {
     /// spinner (at most 2 s). Drop the context after this.
     pub async fn shutdown(mut self) {
         self.lifecycle.stop();
+        drop(self.params.take());
         for task in self.tasks.drain(..) {
             task.abort();
             let _ = task.await;

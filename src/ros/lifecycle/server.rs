@@ -25,9 +25,8 @@
 //! needs `bond_timeout: 0.0` (docs/ros.md).
 
 use std::sync::{Arc, Mutex, PoisonError};
-use std::time::Duration;
 
-use ros2_client::{Node, Publisher, Server};
+use ros2_client::{Node, Publisher};
 use tokio::task::JoinHandle;
 
 use super::machine::{CallbackResult, LifecycleMachine, LifecycleState, Step, Transition};
@@ -37,9 +36,9 @@ use crate::ros::msgs::lifecycle_msgs::{
     GetStateResponse, State as StateMsg, Transition as TransitionMsg, TransitionDescription,
     TransitionEvent,
 };
-use crate::ros::msgs::RosService;
 use crate::ros::{
-    create_publisher, create_server, qos, NameError, NameResolver, ParticipantError, TopicName,
+    create_publisher, create_server, qos, serve_requests, NameError, NameResolver,
+    ParticipantError, TopicName,
 };
 
 /// What the node does in a transition state: called with `configuring`, `activating`, …,
@@ -153,30 +152,30 @@ impl LifecycleServer {
             callback,
             events,
         };
-        tasks.push(runtime.spawn(serve::<ChangeState>(
+        tasks.push(runtime.spawn(serve_requests(
             change,
-            names.change_state.to_string(),
+            format!("lifecycle: {}", names.change_state),
             move |req| change_state.handle(&req),
         )));
         let m = Arc::clone(&machine);
-        tasks.push(runtime.spawn(serve::<GetState>(
+        tasks.push(runtime.spawn(serve_requests(
             get,
-            names.get_state.to_string(),
+            format!("lifecycle: {}", names.get_state),
             move |_| GetStateResponse {
                 current_state: state_msg(lock(&m).state()),
             },
         )));
-        tasks.push(runtime.spawn(serve::<GetAvailableStates>(
+        tasks.push(runtime.spawn(serve_requests(
             states,
-            names.get_available_states.to_string(),
+            format!("lifecycle: {}", names.get_available_states),
             |_| GetAvailableStatesResponse {
                 available_states: LifecycleState::ALL.into_iter().map(state_msg).collect(),
             },
         )));
         let m = Arc::clone(&machine);
-        tasks.push(runtime.spawn(serve::<GetAvailableTransitions>(
+        tasks.push(runtime.spawn(serve_requests(
             available,
-            names.get_available_transitions.to_string(),
+            format!("lifecycle: {}", names.get_available_transitions),
             move |_| {
                 GetAvailableTransitionsResponse {
                     available_transitions: lock(&m)
@@ -187,9 +186,9 @@ impl LifecycleServer {
                 }
             },
         )));
-        tasks.push(runtime.spawn(serve::<GetAvailableTransitions>(
+        tasks.push(runtime.spawn(serve_requests(
             graph,
-            names.get_transition_graph.to_string(),
+            format!("lifecycle: {}", names.get_transition_graph),
             |_| GetAvailableTransitionsResponse {
                 available_transitions: Transition::ALL.into_iter().map(description_msg).collect(),
             },
@@ -256,34 +255,6 @@ impl ChangeHandler {
         }
         ChangeStateResponse {
             success: outcome.success,
-        }
-    }
-}
-
-/// Answers every request of `server` with `answer`, until the task is aborted.
-async fn serve<S: RosService>(
-    server: Server<S::Request, S::Response>,
-    name: String,
-    mut answer: impl FnMut(S::Request) -> S::Response + Send,
-) {
-    let mut failures = 0u64;
-    loop {
-        match server.async_receive_request().await {
-            Ok((id, request)) => {
-                let response = answer(request);
-                if let Err(e) = server.async_send_response(id, response).await {
-                    log::warn!("lifecycle: {name}: cannot send the response: {e:?}");
-                }
-            }
-            Err(ros2_client::ReadError::Closed) => return,
-            Err(e) => {
-                // Logged once per 100: a broken peer must not flood the log.
-                if failures.is_multiple_of(100) {
-                    log::warn!("lifecycle: {name}: bad request ({failures} before): {e}");
-                }
-                failures += 1;
-                tokio::time::sleep(Duration::from_millis(10)).await;
-            }
         }
     }
 }

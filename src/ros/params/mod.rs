@@ -30,10 +30,12 @@ use crate::range::Range;
 
 mod dump;
 mod file;
+mod services;
 mod value;
 
 pub use dump::{describe_params, params_yaml};
 use file::{node_key_matches, parse_sections, yaml_kind, Section};
+pub use services::{descriptor, type_code, ApplyParams, ParamServices, ParamState};
 pub use value::{DefaultValue, ParamError, ParamKind, ParamSource, ParamValue};
 
 /// The validator closure `ros2_client::NodeOptions::parameter_validator` takes.
