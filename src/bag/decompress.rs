@@ -3,8 +3,8 @@
 //!
 //! Everything is streamed through a bounded reader, so a corrupt or hostile size cannot
 //! allocate more than the limits below: a decompression bomb is an error, not an OOM.
-//! A file-compressed sqlite3 file is decompressed into a temporary file (SQLite reads from
-//! disk), an MCAP file into memory (the MCAP walk reads from memory).
+//! A file-compressed storage file is decompressed into a temporary file, which SQLite or the
+//! MCAP walk then reads as it reads an uncompressed one (from disk, record by record).
 
 use std::fs::File;
 use std::io::{BufReader, Read, Write};
@@ -46,13 +46,6 @@ fn open(path: &Path) -> Result<BufReader<File>, BagError> {
             path: path.to_path_buf(),
             source,
         })
-}
-
-/// The decompressed bytes of a file-compressed storage file.
-pub(super) fn file_to_memory(path: &Path) -> Result<Vec<u8>, BagError> {
-    let mut out = Vec::new();
-    decode_into(open(path)?, &mut out, MAX_FILE).map_err(|r| decompress_error(path, r))?;
-    Ok(out)
 }
 
 /// A temporary file holding the decompressed storage file (removed when dropped).

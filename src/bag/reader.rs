@@ -7,9 +7,10 @@
 //!    `metadata.yaml` → its `relative_file_paths`, storage plugin and compression; without
 //!    → every `*.mcap` / `*.db3` (`.zstd`: file-compressed) in it, by name; a file → that
 //!    file; another plugin, compression format or mode is [`BagError::Unsupported`];
-//! 2. a file-compressed file is decompressed first (`decompress.rs`: bounded, streamed; an
-//!    MCAP file into memory, a sqlite3 file into a temporary file);
-//! 3. an MCAP file is walked record by record from its start (`scan.rs`; the summary section
+//! 2. a file-compressed file is decompressed first (`decompress.rs`: bounded, streamed, into
+//!    a temporary file);
+//! 3. an MCAP file is read record by record from its start, one record in memory at a time
+//!    (`scan.rs`; the summary section
 //!    is not needed, so bags without one still read): every record's bounds are checked
 //!    against the file length before it is parsed (a truncated file is a
 //!    [`BagError::Truncated`] naming the offset), chunks are decompressed and CRC-checked by
@@ -24,11 +25,11 @@
 //! it, SQLite checks its own file format, and a panic inside a third-party parser is caught
 //! and reported as [`BagError::Corrupt`].
 //!
-//! Performance note: every message is kept in memory as bytes, decoded lazily ([`MessageView`]
-//! borrows the reader); MCAP files are also read whole while walked (about twice the file
-//! size), sqlite3 files are streamed row by row. Fine for the minutes-long bags of this
-//! project; streaming MCAP would need a seekable walk (chunk by chunk from the file, or the
-//! summary's chunk indexes) and an owning message iterator instead of views into the reader.
+//! Memory: files are streamed (MCAP record by record, sqlite3 row by row), but every message is
+//! kept as bytes, decoded lazily ([`MessageView`] borrows the reader): about the size of the
+//! bag's uncompressed messages, since a replay sorts them by log time across files before it
+//! starts. An hours-long bag would need an owning message iterator over the summary's chunk
+//! indexes instead (not done).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -364,17 +365,23 @@ fn read_file(scan: &mut Scan, file: &StorageFile, index: usize) -> Result<(), Ba
         }
         (Storage::Sqlite3, c) => sqlite::read(scan, path, path, index, c == Compression::Message),
         (Storage::Mcap, c) => {
-            let data = if c == Compression::File {
-                decompress::file_to_memory(path)?
+            // Streamed from the file (a file-compressed one from its decompressed temporary
+            // copy), errors naming the bag's own file.
+            let temp = if c == Compression::File {
+                Some(decompress::file_to_temp(path)?)
             } else {
-                std::fs::read(path).map_err(|source| BagError::Io {
-                    path: path.clone(),
-                    source,
-                })?
+                None
             };
+            let source = temp.as_ref().map_or(path.as_path(), |t| t.path());
+            let io = |source| BagError::Io {
+                path: path.clone(),
+                source,
+            };
+            let f = std::fs::File::open(source).map_err(io)?;
+            let len = f.metadata().map_err(io)?.len();
             let first = scan.messages.len();
             // A truncated file (kept with `allow_truncated`) still has its messages decompressed.
-            let result = scan.file(path, index, &data);
+            let result = scan.stream(path, index, std::io::BufReader::new(f), len);
             if c == Compression::Message {
                 for m in scan.messages.iter_mut().skip(first) {
                     m.data = decompress::message(&m.data).map_err(|reason| {

@@ -1,7 +1,8 @@
 //! The record walk behind [`super::BagReader`]: one MCAP file, record by record, with every
 //! length checked against the bytes that are really there before anything is parsed.
 //!
-//! How a file is walked ([`Scan::file`]):
+//! How a file is walked ([`Scan::stream`], from the file itself: one record in memory at a
+//! time):
 //! 1. the start magic, then top-level records `opcode u8 | length u64 | body` until the
 //!    footer and the end magic; a record longer than the rest of the file, or a file that
 //!    ends before its footer, is [`BagError::Truncated`] at the record's offset;
@@ -13,6 +14,7 @@
 //!    messages are stored with their location.
 
 use std::collections::{BTreeMap, HashMap};
+use std::io::Read;
 use std::path::Path;
 
 use super::reader::Truncation;
@@ -80,6 +82,20 @@ impl At<'_> {
     }
 }
 
+/// Reads into `buf` until it is full or the input ends; the bytes read.
+fn read_up_to(input: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match input.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(n)
+}
+
 fn truncated(path: &Path, offset: usize, what: &str, needed: u64, available: usize) -> BagError {
     BagError::Truncated {
         path: path.to_path_buf(),
@@ -124,69 +140,93 @@ impl Scan {
         }
     }
 
-    /// Walks one file (module docs, stage 2).
-    pub(super) fn file(&mut self, path: &Path, file: usize, data: &[u8]) -> Result<(), BagError> {
+    /// Walks one file (module docs, stage 2) from `input`, `len` bytes long, one record at a
+    /// time: only the record being parsed is in memory (its length checked against what is
+    /// left of the file before anything is allocated for it).
+    pub(super) fn stream(
+        &mut self,
+        path: &Path,
+        file: usize,
+        mut input: impl Read,
+        len: u64,
+    ) -> Result<(), BagError> {
         self.schemas.clear();
         self.channel_ids.clear();
-        if data.len() < MAGIC.len() || &data[..MAGIC.len()] != MAGIC {
-            if MAGIC.starts_with(data) {
-                return Err(truncated(path, 0, "magic", 8, data.len()));
+        let io = |source: std::io::Error| BagError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        let left = |pos: u64| usize::try_from(len.saturating_sub(pos)).unwrap_or(usize::MAX);
+        let mut magic = [0u8; 8];
+        let got = read_up_to(&mut input, &mut magic).map_err(io)?;
+        if got < MAGIC.len() || magic != *MAGIC {
+            if MAGIC.starts_with(&magic[..got]) {
+                return Err(truncated(path, 0, "magic", 8, got));
             }
             return Err(BagError::NotMcap {
                 path: path.to_path_buf(),
             });
         }
-        let mut pos = MAGIC.len();
+        let mut pos = MAGIC.len() as u64;
+        let mut record: Vec<u8> = Vec::new();
         loop {
-            let available = data.len() - pos;
+            let available = left(pos);
             if available < 9 {
                 let what = if available == 0 {
                     "footer (the file ends without one)"
                 } else {
                     "record header"
                 };
-                return Err(truncated(path, pos, what, 9, available));
+                return Err(truncated(path, pos as usize, what, 9, available));
             }
-            let op = data[pos];
+            let mut head = [0u8; 9];
+            input.read_exact(&mut head).map_err(io)?;
+            let op = head[0];
             let mut len_bytes = [0u8; 8];
-            len_bytes.copy_from_slice(&data[pos + 1..pos + 9]);
-            let len = u64::from_le_bytes(len_bytes);
+            len_bytes.copy_from_slice(&head[1..9]);
+            let body_len = u64::from_le_bytes(len_bytes);
             let body_start = pos + 9;
-            if len > (data.len() - body_start) as u64 {
+            if body_len > left(body_start) as u64 {
                 return Err(truncated(
                     path,
-                    pos,
+                    pos as usize,
                     record_name(op),
-                    len,
-                    data.len() - body_start,
+                    body_len,
+                    left(body_start),
                 ));
             }
-            let end = body_start + len as usize;
-            let body = &data[body_start..end];
+            let end = body_start + body_len;
+            record.clear();
+            record.extend_from_slice(&head);
+            record.resize(9 + body_len as usize, 0);
+            input.read_exact(&mut record[9..]).map_err(io)?;
+            let body = &record[9..];
             let at = At {
                 path,
                 file,
-                offset: pos as u64,
+                offset: pos,
                 chunk_record: None,
             };
-            if pos == MAGIC.len() && op != 0x01 {
+            if pos == MAGIC.len() as u64 && op != 0x01 {
                 return Err(at.corrupt("the first record is not a header"));
             }
             match op {
                 0x02 => {
-                    if data.len() - end < MAGIC.len() {
-                        return Err(truncated(path, end, "end magic", 8, data.len() - end));
+                    let mut end_magic = [0u8; 8];
+                    let got = read_up_to(&mut input, &mut end_magic).map_err(io)?;
+                    if got < MAGIC.len() {
+                        return Err(truncated(path, end as usize, "end magic", 8, got));
                     }
-                    if &data[end..end + MAGIC.len()] != MAGIC {
+                    if end_magic != *MAGIC {
                         return Err(at.corrupt("bad magic after the footer"));
                     }
                     return Ok(());
                 }
                 0x01 | 0x03 | 0x04 | 0x05 => {
-                    let record = mcap::parse_record(op, body).map_err(|e| at.corrupt(e))?;
-                    self.record(record, at)?;
+                    let parsed = mcap::parse_record(op, body).map_err(|e| at.corrupt(e))?;
+                    self.record(parsed, at)?;
                 }
-                0x06 => self.chunk(&data[pos..end], body, at)?,
+                0x06 => self.chunk(&record, body, at)?,
                 _ => {}
             }
             pos = end;
@@ -304,5 +344,53 @@ impl Scan {
             _ => {}
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reader that hands out at most one byte per call, as a slow pipe might.
+    struct Trickle<'a>(&'a [u8]);
+
+    impl Read for Trickle<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            let n = self.0.len().min(buf.len()).min(1);
+            buf[..n].copy_from_slice(&self.0[..n]);
+            self.0 = &self.0[n..];
+            Ok(n)
+        }
+    }
+
+    #[test]
+    fn a_file_streamed_in_single_bytes_reads_as_the_whole_file_and_a_cut_names_its_offset() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("bagfiles/circle5_orca_case0/circle5_orca_case0_0.mcap");
+        let data = std::fs::read(&path).unwrap();
+        let (mut whole, mut trickled) = (Scan::default(), Scan::default());
+        whole
+            .stream(&path, 0, &data[..], data.len() as u64)
+            .unwrap();
+        trickled
+            .stream(&path, 0, Trickle(&data), data.len() as u64)
+            .unwrap();
+        assert!(whole.messages.len() > 100, "{}", whole.messages.len());
+        assert_eq!(whole.channels, trickled.channels);
+        assert_eq!(whole.messages.len(), trickled.messages.len());
+        for (a, b) in whole.messages.iter().zip(&trickled.messages) {
+            assert_eq!(
+                (a.log_time, a.offset, &a.data),
+                (b.log_time, b.offset, &b.data)
+            );
+        }
+        // The same file cut short: the messages before the cut, then a truncation error.
+        let cut = &data[..data.len() * 2 / 3];
+        let mut partial = Scan::default();
+        match partial.stream(&path, 0, cut, cut.len() as u64) {
+            Err(BagError::Truncated { offset, .. }) => assert!(offset < cut.len() as u64),
+            other => panic!("want Truncated, got {other:?}"),
+        }
+        assert!(partial.messages.len() < whole.messages.len());
     }
 }
