@@ -8,7 +8,7 @@ cd "$root"
 
 TORCH_VERSION=2.15.0
 VENV=.venv
-stamp="$VENV/.camrl-setup-$TORCH_VERSION-v2"
+stamp="$VENV/.camrl-setup-$TORCH_VERSION-v3"
 
 if [ -f "$stamp" ] && [ -e "$VENV/torch/lib/libtorch_cpu.so" ]; then
   exit 0

@@ -3,7 +3,8 @@
 //! `.venv`, installed by `scripts/setup.sh`) into a temporary workspace, then the install tree
 //! checked — the executables where `ros2 run camrl …` looks, `params/`, `launch/` and the
 //! shipped models under `share/camrl/`, the ament index marker, colcon's setup scripts — and
-//! the installed executables run from it the way the launch files start them.
+//! the installed executables run from it the way the launch files start them, libtorch found
+//! through the package's environment hook.
 //!
 //! The workspace's build directory is this test binary's own target directory (a symlink), so
 //! the colcon build reuses what `cargo test` compiled instead of building everything again.
@@ -172,6 +173,49 @@ fn colcon_builds_the_package_and_installs_what_ros2_run_and_launch_need() {
         ament.split(':').any(|p| Path::new(p) == prefix),
         "AMENT_PREFIX_PATH after sourcing: {ament:?}, want {}",
         prefix.display()
+    );
+
+    // libtorch through the package's environment hook (colcon.pkg), not the build's rpath:
+    // with CAMRL_LIBTORCH naming another path to it, that is where the loader finds it.
+    let elsewhere = ws.path().join("libtorch");
+    let venv_torch = Path::new(ROOT).join(".venv/torch").canonicalize().unwrap();
+    std::os::unix::fs::symlink(&venv_torch, &elsewhere).unwrap();
+    let script = format!(
+        ". '{}' && printf '%s\\n' \"$LD_LIBRARY_PATH\" && ldd '{}' && '{}' --print-param-table",
+        ws.path().join("install/setup.sh").display(),
+        lib.join("camrl_nav").display(),
+        lib.join("camrl_nav").display()
+    );
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(&script)
+        .env("CAMRL_LIBTORCH", &elsewhere)
+        .env_remove("LD_LIBRARY_PATH")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", show(&out));
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let want = elsewhere.join("lib");
+    assert!(
+        text.lines()
+            .next()
+            .unwrap_or("")
+            .split(':')
+            .any(|p| Path::new(p) == want),
+        "LD_LIBRARY_PATH after sourcing lacks {}:\n{text}",
+        want.display()
+    );
+    let torch_line = text
+        .lines()
+        .find(|l| l.contains("libtorch_cpu.so"))
+        .unwrap_or_else(|| panic!("ldd shows no libtorch_cpu.so:\n{text}"));
+    assert!(
+        torch_line.contains(&want.display().to_string()),
+        "libtorch not found through the hook: {torch_line}"
+    );
+    assert!(
+        text.contains("max_speed"),
+        "the installed node did not run:\n{text}"
     );
 
     // The launch files: valid Python / XML, and every installed file they name is installed.
