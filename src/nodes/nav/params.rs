@@ -76,6 +76,9 @@ const fn specs<const N: usize>(rows: &[NavParam; N]) -> [ParamSpec; N] {
 use ParamSpec as P;
 const D: NavConfig = NavConfig::DEFAULT;
 
+/// `transform_tolerance`'s default, s (also `camrl replay`'s without a parameter file).
+pub const DEFAULT_TRANSFORM_TOLERANCE: f64 = 0.2;
+
 #[rustfmt::skip]
 const ROWS: [NavParam; 27] = [
     parsed(P::string("policy", "learned",
@@ -136,7 +139,7 @@ const ROWS: [NavParam; 27] = [
         "Fixed frame the robot plans in: odometry's frame, the markers' frame. Humans and goals in another frame are transformed into it through `/tf` and `/tf_static`.")),
     parsed(P::string("base_frame", "base_link",
         "Robot body frame: `child_frame_id` of odometry, frame of `cmd_vel`.")),
-    to(P::double("transform_tolerance", 0.2,
+    to(P::double("transform_tolerance", DEFAULT_TRANSFORM_TOLERANCE,
         "How far, s, a lookup time may lie beyond the newest transform of a `/tf` edge (which is then used, not extrapolated); further, or a missing transform, stops the robot naming the frames.").in_range(Range::closed(0.0, 10.0)).dynamic(),
         Apply::Double(|c, v| c.transform_tolerance = v)),
     to(P::bool("publish_markers", true,

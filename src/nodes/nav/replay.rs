@@ -57,6 +57,7 @@ use std::path::PathBuf;
 use super::frames::FrameInputs;
 use super::inputs::{check_frame, goal_input, humans_input, odom_input, people_input};
 use super::outputs::command_from_twist;
+use super::params::DEFAULT_TRANSFORM_TOLERANCE;
 use super::schedule::{pair_time, Lockstep, PairInput, TimerSchedule};
 use super::setup::NavNodeSetup;
 use crate::bag::{BagError, BagMessage, BagReader, MessageView};
@@ -64,6 +65,7 @@ use crate::nav::{
     Command, GoalInput, HumansInput, InputKind, NavTime, Navigator, OdomInput, TickAction,
     TickOutput, TrackDrops,
 };
+use crate::nodes::ODOM_FRAME;
 use crate::ros::msgs::geometry_msgs::TransformStamped;
 use crate::ros::{secs_from_time, ParamSource, USE_SIM_TIME};
 
@@ -145,12 +147,21 @@ impl Default for ReplayConfig {
             lockstep: false,
             keep_ticks: false,
             odom_frame: String::new(),
-            transform_tolerance: 0.2,
+            transform_tolerance: DEFAULT_TRANSFORM_TOLERANCE,
         }
     }
 }
 
 impl ReplayConfig {
+    /// [`Self::odom_frame`], or [`ODOM_FRAME`] when it is empty.
+    fn navigator_frame(&self) -> &str {
+        if self.odom_frame.is_empty() {
+            ODOM_FRAME
+        } else {
+            &self.odom_frame
+        }
+    }
+
     /// The replay of what the node of `setup` would see: its resolved topics, its schedule
     /// (`tick_on_input`), and its ROS clock when its parameters set `use_sim_time` (`true`:
     /// `/clock`; `false`: the log time, the recording machine's clock); without that setting
@@ -279,14 +290,8 @@ fn wrong_type(m: &MessageView<'_>, expected: &str) -> BagError {
     }
 }
 
-/// Odometry as the replay can use it: in the navigator's frame (see
-/// [`ReplayConfig::odom_frame`]).
-fn in_frame(event: Event, topic: &str, frame_id: &str, odom_frame: &str) -> Event {
-    let expected = if odom_frame.is_empty() {
-        "odom"
-    } else {
-        odom_frame
-    };
+/// Odometry as the replay can use it: in the navigator's frame `expected`.
+fn in_frame(event: Event, topic: &str, frame_id: &str, expected: &str) -> Event {
     match check_frame("replayed input", frame_id, expected) {
         Ok(()) => event,
         Err(_) => Event::WrongFrame(format!(
@@ -298,7 +303,7 @@ fn in_frame(event: Event, topic: &str, frame_id: &str, odom_frame: &str) -> Even
 /// Decodes a message of one of the replayed topics (stage 1).
 fn event(m: &MessageView<'_>, config: &ReplayConfig) -> Result<Event, BagError> {
     let topics = &config.topics;
-    let frame = config.odom_frame.as_str();
+    let frame = config.navigator_frame();
     let topic = m.topic();
     let msg = m.decode();
     let t = m.log_time_secs();
@@ -421,11 +426,7 @@ pub fn replay(
     };
     let mut frames = Frames {
         inputs: FrameInputs::new(),
-        odom_frame: if config.odom_frame.is_empty() {
-            "odom"
-        } else {
-            &config.odom_frame
-        },
+        odom_frame: config.navigator_frame(),
         tolerance: config.transform_tolerance,
     };
     let slots = if config.lockstep {
