@@ -65,8 +65,8 @@ pub use params::{
 };
 pub use participant::{
     create_action_client, create_action_server, create_client, create_publisher, create_server,
-    create_subscription, new_node, serve_requests, ActionClientOf, ActionServerOf, DdsConfig,
-    DiscoveryRange, ParticipantError, MAX_DOMAIN_ID,
+    create_server_in, create_subscription, new_node, serve_requests, ActionClientOf,
+    ActionServerOf, DdsConfig, DiscoveryRange, ParticipantError, MAX_DOMAIN_ID,
 };
 pub use ros_args::{NameOverride, NamePart, RosArgs, RosArgsError};
 pub use tf::{Isometry, TfBuffer, TfError};

@@ -251,14 +251,42 @@ pub fn create_server<S: RosService>(
     name: &TopicName,
     qos: &QosProfile,
 ) -> Result<Server<S::Request, S::Response>, ParticipantError> {
-    node.create_server::<S::Request, S::Response>(
+    create_server_in(
+        node,
         ServiceMapping::Enhanced,
-        &name.to_ros2_client()?,
+        name,
         &S::service_type_name(),
+        qos,
+    )
+}
+
+/// [`create_server`] in any service `mapping`, for request/response types that are not
+/// [`RosService`] mirrors (e.g. ros2-client's `rcl_interfaces` types).
+pub fn create_server_in<Req, Resp>(
+    node: &mut Node,
+    mapping: ServiceMapping,
+    name: &TopicName,
+    type_name: &ros2_client::ServiceTypeName,
+    qos: &QosProfile,
+) -> Result<Server<Req, Resp>, ParticipantError>
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    node.create_server::<Req, Resp>(
+        mapping,
+        &name.to_ros2_client()?,
+        type_name,
         qos.clone(),
         qos.clone(),
     )
-    .map_err(|e| create_error(format!("service server {name} ({})", S::type_name()), e))
+    .map_err(|e| {
+        let t = format!("{}/srv/{}", type_name.package_name(), type_name.type_name());
+        create_error(
+            format!("service server {name} ({t}, {mapping:?} mapping)"),
+            e,
+        )
+    })
 }
 
 /// Answers every request of `server` with `answer` until the task is aborted or the server

@@ -303,7 +303,8 @@ impl ParamSet {
         Ok(())
     }
 
-    fn spec(&self, name: &str) -> Option<&ParamSpec> {
+    /// The row of `name`, if the table has it.
+    pub fn spec(&self, name: &str) -> Option<&ParamSpec> {
         self.specs.iter().find(|s| s.name == name)
     }
 

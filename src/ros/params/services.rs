@@ -33,12 +33,12 @@ use ros2_client::rcl_interfaces::{
     ListParametersResponse, ListParametersResult, SetParametersAtomicallyResponse,
     SetParametersRequest, SetParametersResponse,
 };
-use ros2_client::{Context, Message, Name, Node, Publisher, ServiceMapping, ServiceTypeName};
+use ros2_client::{Context, Message, Node, Publisher, ServiceMapping, ServiceTypeName};
 use tokio::task::JoinHandle;
 
 use super::{ParamKind, ParamSet, ParamSpec, ParamValue};
 use crate::ros::participant::create_error;
-use crate::ros::{qos, serve_requests, ParticipantError};
+use crate::ros::{create_server_in, qos, serve_requests, ParticipantError, TopicName};
 
 /// What a node does with a changed parameter set: take it (`Ok`) or refuse it with a reason.
 pub type ApplyParams = Box<dyn FnMut(&ParamSet) -> Result<(), String> + Send>;
@@ -186,9 +186,7 @@ impl ParamState {
             .iter()
             .map(|n| {
                 self.params
-                    .specs()
-                    .iter()
-                    .find(|s| s.name == n)
+                    .spec(n)
                     .map_or(raw::ParameterType::NOT_SET, |s| type_code(s.kind))
             })
             .collect()
@@ -197,10 +195,9 @@ impl ParamState {
     /// `describe_parameters`: the descriptor of each name; empty when one is unknown (as
     /// rclcpp, which refuses the whole request for an undeclared name).
     pub fn describe(&self, names: &[String]) -> Vec<raw::ParameterDescriptor> {
-        let specs = self.params.specs();
         names
             .iter()
-            .map(|n| specs.iter().find(|s| s.name == n).map(descriptor))
+            .map(|n| self.params.spec(n).map(descriptor))
             .collect::<Option<Vec<_>>>()
             .unwrap_or_default()
     }
@@ -410,18 +407,14 @@ impl Servers<'_> {
         Resp: Message + Send + Sync + 'static,
     {
         let what = format!("{}/{service}", self.fqn.trim_end_matches('/'));
-        let name = Name::new(self.fqn, service)
-            .map_err(|e| create_error(format!("service {what}"), format!("{e:?}")))?;
-        let server = self
-            .node
-            .create_server::<Req, Resp>(
-                self.mapping,
-                &name,
-                &ServiceTypeName::new("rcl_interfaces", type_name),
-                qos::SERVICES,
-                qos::SERVICES,
-            )
-            .map_err(|e| create_error(format!("service {what}"), format!("{e:?}")))?;
+        let name = TopicName::new(&what).map_err(|e| create_error(format!("service {what}"), e))?;
+        let server = create_server_in::<Req, Resp>(
+            self.node,
+            self.mapping,
+            &name,
+            &ServiceTypeName::new("rcl_interfaces", type_name),
+            &qos::SERVICES,
+        )?;
         let label = format!("parameters: {what} ({:?} mapping)", self.mapping);
         self.tasks
             .push(self.runtime.spawn(serve_requests(server, label, answer)));
