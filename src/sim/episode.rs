@@ -127,3 +127,56 @@ pub fn run_episode(
         }
     }
 }
+
+impl Trajectory {
+    /// Writes the trajectory as CSV, one row per step: `step,time,robot_x,robot_y`, then
+    /// `h<i>_x,h<i>_y` per human (world frame, m), for reading an episode step by step.
+    pub fn write_csv(&self, mut w: impl std::io::Write) -> std::io::Result<()> {
+        write!(w, "step,time,robot_x,robot_y")?;
+        for i in 0..self.human_radii.len() {
+            write!(w, ",h{i}_x,h{i}_y")?;
+        }
+        writeln!(w)?;
+        for (k, (robot, humans)) in self.robot.iter().zip(&self.humans).enumerate() {
+            write!(
+                w,
+                "{k},{},{},{}",
+                k as f64 * self.time_step,
+                robot.x,
+                robot.y
+            )?;
+            for h in humans {
+                write!(w, ",{},{}", h.x, h.y)?;
+            }
+            writeln!(w)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_has_a_row_per_step_and_two_columns_per_human() {
+        let traj = Trajectory {
+            robot: vec![Vec2::new(0.0, -4.0), Vec2::new(0.0, -3.75)],
+            humans: vec![
+                vec![Vec2::new(1.0, 2.0), Vec2::new(-1.0, 0.5)],
+                vec![Vec2::new(1.25, 2.0), Vec2::new(-1.0, 0.25)],
+            ],
+            human_radii: vec![0.3, 0.3],
+            robot_radius: 0.3,
+            robot_goal: Vec2::new(0.0, 4.0),
+            time_step: 0.25,
+        };
+        let mut out = Vec::new();
+        traj.write_csv(&mut out).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let rows: Vec<&str> = text.lines().collect();
+        assert_eq!(rows[0], "step,time,robot_x,robot_y,h0_x,h0_y,h1_x,h1_y");
+        assert_eq!(rows.len(), 3);
+        assert_eq!(rows[2], "1,0.25,0,-3.75,1.25,2,-1,0.25");
+    }
+}

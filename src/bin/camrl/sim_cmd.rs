@@ -1,7 +1,7 @@
 //! `camrl sim`: one episode, its outcome, and optionally a trajectory plot.
 
 use crate::common::EpisodeArgs;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use camrl::eval::plot_trajectory;
 use camrl::sim::run_episode;
 use clap::Args;
@@ -15,6 +15,9 @@ pub struct SimArgs {
     /// Write the trajectories to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Write the positions of every agent at every step to this CSV file.
+    #[arg(long)]
+    csv: Option<PathBuf>,
 }
 
 /// Runs `camrl sim`.
@@ -27,12 +30,21 @@ pub fn run(a: SimArgs) -> Result<()> {
         ep.policy.as_mut(),
         a.episode.case.case,
         seed,
-        a.plot.is_some(),
+        a.plot.is_some() || a.csv.is_some(),
     )?;
     println!(
         "seed {seed}: {} after {:.2} s, path {:.2} m, min separation {:.3} m, discounted return {:.3}",
         rec.outcome, rec.time, rec.path_length, rec.min_separation, rec.discounted_return
     );
+    if let (Some(path), Some(traj)) = (&a.csv, &traj) {
+        let file = std::fs::File::create(path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
+        let mut w = std::io::BufWriter::new(file);
+        traj.write_csv(&mut w)
+            .and_then(|()| std::io::Write::flush(&mut w))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        println!("trajectory written to {}", path.display());
+    }
     if let (Some(path), Some(traj)) = (a.plot, traj) {
         let title = format!(
             "{} — {} crossing, {} humans, seed {seed}: {} in {:.2} s",
