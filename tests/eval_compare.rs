@@ -295,3 +295,31 @@ fn compare_command_prints_both_tables() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("do not pair"), "{stderr}");
 }
+
+#[test]
+fn sim_command_writes_one_csv_row_per_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("episode.csv");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_camrl"))
+        .args(["sim", "--humans", "5", "--case", "0", "--csv"])
+        .arg(&csv)
+        .output()
+        .expect("camrl runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    // "seed 1000: success after 17.25 s, …": one row per 0.25 s step plus the start
+    let time: f64 = stdout
+        .split(" after ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no episode time in {stdout}"));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows[0].len(), 4 + 2 * 5, "{:?}", rows[0]);
+    assert_eq!(rows.len(), 2 + (time / 0.25).round() as usize);
+    assert!(rows[1..].iter().all(|r| r.len() == rows[0].len()));
+    // the robot starts where the circle crossing puts it: on the circle, below the centre
+    let y0: f64 = rows[1][3].parse().unwrap();
+    assert!(y0 < -1.0, "{y0}");
+}

@@ -5,7 +5,7 @@
 mod nav_bad_input;
 // Navigation core scenarios: stale/invalid/goal output rule, limits, frames, closed loop with the simulator.
 mod nav_core;
-// Paired comparison of two real evaluations (ORCA safety space 0 vs 0.15, 20 cases): pairing, counts, Wilcoxon vs a direct computation, `camrl compare`.
+// Paired comparison of two real evaluations (ORCA safety space 0 vs 0.15, 20 cases): pairing, counts, Wilcoxon vs a direct computation, `camrl compare`; `camrl sim --csv`.
 mod eval_compare;
 // `camrl reproduce` on 2 cases with the shipped models: every row, as deployed and with a visible robot (--add-visible), Table 5 sections.
 mod reproduce;
