@@ -117,6 +117,15 @@ pub struct LookaheadConfig {
     /// the crowd behind — and detours or loops there (5-human test cases).
     #[serde(default)]
     pub direct_when_clear: bool,
+    /// At the first decision of an episode (observation time below one step), when a
+    /// human's surface is within this many metres of the robot's, take the action whose step
+    /// leaves the most room to the nearest human, whatever the values say (default `0`: off;
+    /// range `[0, ∞)`). Every human has just appeared and reads as standing, so neither the
+    /// horizon nor the margin (∝ speed) sees that one beside the robot may walk off through
+    /// it at once; most early collisions of the learned policies (≤ 1 s) were such humans,
+    /// starting within 1–2 m (docs/decisions.md).
+    #[serde(default)]
+    pub start_escape: f64,
 }
 
 /// How the collision horizon predicts the humans' paths.
@@ -181,6 +190,7 @@ impl Default for LookaheadConfig {
             collision_margin_speed: 0.0,
             collision_until_goal: false,
             direct_when_clear: false,
+            start_escape: 0.0,
         }
     }
 }
@@ -248,6 +258,8 @@ pub struct Lookahead {
     discount: f64,
     /// The action taken because the way to the goal is clear (`direct_when_clear`).
     direct: Option<usize>,
+    /// The action taken to step away from a human at the first decision (`start_escape`).
+    escape: Option<usize>,
 }
 
 impl Lookahead {
@@ -259,6 +271,8 @@ impl Lookahead {
     pub const COLLISION_MARGIN: Range = Range::NON_NEGATIVE;
     /// Valid full-margin speed, m/s.
     pub const COLLISION_MARGIN_SPEED: Range = Range::NON_NEGATIVE;
+    /// Valid start-escape distance, m.
+    pub const START_ESCAPE: Range = Range::NON_NEGATIVE;
 
     /// Validates `config` and builds the engine.
     pub fn new(config: &LookaheadConfig) -> Result<Self, LookaheadConfigError> {
@@ -267,6 +281,7 @@ impl Lookahead {
         Self::COLLISION_MARGIN.check("collision_margin", config.collision_margin)?;
         Self::COLLISION_MARGIN_SPEED
             .check("collision_margin_speed", config.collision_margin_speed)?;
+        Self::START_ESCAPE.check("start_escape", config.start_escape)?;
         if let Some(l) = &config.robot_limits {
             l.validate()?;
         }
@@ -289,6 +304,7 @@ impl Lookahead {
             attention: Vec::new(),
             discount: 1.0,
             direct: None,
+            escape: None,
         })
     }
 
@@ -346,6 +362,13 @@ impl Lookahead {
     /// Sets [`LookaheadConfig::direct_when_clear`].
     pub fn set_direct_when_clear(&mut self, on: bool) {
         self.config.direct_when_clear = on;
+    }
+
+    /// Sets [`LookaheadConfig::start_escape`] (validated: finite, ≥ 0).
+    pub fn set_start_escape(&mut self, metres: f64) -> Result<(), LookaheadConfigError> {
+        Self::START_ESCAPE.check("start_escape", metres)?;
+        self.config.start_escape = metres;
+        Ok(())
     }
 
     /// Sets [`LookaheadConfig::robot_limits`] (validated: finite, positive).
@@ -506,6 +529,7 @@ impl Lookahead {
                 .map_err(state_error)?;
         }
         self.discount = self.config.gamma.powf(dt * robot.v_pref);
+        self.escape = self.start_escape(obs);
         self.direct = None;
         if self.config.direct_when_clear && self.config.collision_horizon > 0.0 {
             let to_goal = robot.goal - robot.position;
@@ -530,6 +554,34 @@ impl Lookahead {
             }
         }
         Ok(())
+    }
+
+    /// With `start_escape`, at the first decision and a human within it: the action whose
+    /// step ends farthest from the nearest human (the humans where they stand; ties to the
+    /// lower index).
+    fn start_escape(&self, obs: &Observation<'_>) -> Option<usize> {
+        let robot = obs.robot;
+        let reach = self.config.start_escape;
+        let gap = |p: &Vec2, h: &ObservableState| (h.position - p).norm() - h.radius - robot.radius;
+        let first = obs.time < obs.time_step;
+        if reach <= 0.0 || !first || !obs.humans.iter().any(|h| gap(&robot.position, h) < reach) {
+            return None;
+        }
+        let room = |v: &Vec2| {
+            let p = robot.position + v * obs.time_step;
+            obs.humans
+                .iter()
+                .map(|h| gap(&p, h))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mut best: Option<(usize, f64)> = None;
+        for (i, v) in self.velocities.iter().enumerate() {
+            let r = room(v);
+            if best.is_none_or(|(_, b)| r > b + TIE_TOLERANCE) {
+                best = Some((i, r));
+            }
+        }
+        best.map(|(i, _)| i)
     }
 
     /// First contact within `horizon` of the robot's disc held at `v`, s (∞: none): against
@@ -625,7 +677,7 @@ impl Lookahead {
                 best = Some((i, s));
             }
         }
-        if let Some(i) = self.direct {
+        if let Some(i) = self.escape.or(self.direct) {
             return Ok(i);
         }
         best.map(|(i, _)| i).ok_or_else(|| {
@@ -1166,6 +1218,40 @@ mod tests {
         // before the goal (10 s away)
         let across = [crate::testutil::human((-6.0, 6.0), (1.0, 0.0))];
         assert_ne!(decide(&across, true), straight);
+    }
+
+    /// With `start_escape`, a human standing beside the robot at the first decision makes it
+    /// step straight away from that human whatever the values; later, or with the human
+    /// beyond the distance, the values decide again.
+    #[test]
+    fn at_the_start_the_robot_steps_away_from_a_human_beside_it() {
+        let r = robot((0.0, 10.0));
+        let beside = [crate::testutil::human((0.0, -0.9), (0.0, 0.0))];
+        let far = [crate::testutil::human((0.0, -3.0), (0.0, 0.0))];
+        let decide = |humans: &[ObservableState], escape: f64, time: f64| {
+            let mut l = Lookahead::new(&LookaheadConfig {
+                start_escape: escape,
+                ..Default::default()
+            })
+            .unwrap();
+            let o = Observation {
+                time,
+                ..obs(&r, humans)
+            };
+            let i = l.evaluate(&Away, &o).unwrap();
+            l.velocity(i).unwrap()
+        };
+        // the net would lead down, onto the human; the escape leads up at full speed
+        let v = decide(&beside, 1.0, 0.0);
+        assert!(v.y > 0.99 && v.x.abs() < 1e-9, "{v:?}");
+        assert!(decide(&beside, 0.0, 0.0).y < 0.0);
+        assert!(decide(&beside, 1.0, 0.25).y < 0.0);
+        assert!(decide(&far, 1.0, 0.0).y < 0.0);
+        assert!(Lookahead::new(&LookaheadConfig {
+            start_escape: -1.0,
+            ..Default::default()
+        })
+        .is_err());
     }
 
     /// Boxed in by humans closing from every side, every action touches one: the robot takes

@@ -157,6 +157,10 @@ pub struct RlConfig {
     /// there is clear, in training and in the model file (default: `false`); see
     /// [`LookaheadConfig::direct_when_clear`].
     pub lookahead_direct_when_clear: bool,
+    /// At the first decision of an episode the lookahead steps away from any human within
+    /// this many metres, in training and in the model file (default: `0`, off); see
+    /// [`LookaheadConfig::start_escape`].
+    pub lookahead_start_escape: f64,
     /// With `targets: oracle`, relabel and store every this many states of an episode
     /// (default: `1`, all): the oracle's search is the cost (probe p26, stride 2: ≈ 0.3 RL
     /// episodes/s, against ≈ 1 without relabelling).
@@ -276,6 +280,7 @@ impl Default for RlConfig {
             lookahead_collision_margin_speed: 0.0,
             lookahead_collision_until_goal: false,
             lookahead_direct_when_clear: false,
+            lookahead_start_escape: 0.0,
             oracle_stride: 1,
         }
     }
@@ -436,6 +441,7 @@ impl TrainConfig {
             collision_margin_speed: self.rl.lookahead_collision_margin_speed,
             collision_until_goal: self.rl.lookahead_collision_until_goal,
             direct_when_clear: self.rl.lookahead_direct_when_clear,
+            start_escape: self.rl.lookahead_start_escape,
             ..LookaheadConfig::for_sim(&self.train_sim_config())
         }
     }

@@ -161,6 +161,10 @@ pub struct PolicyArgs {
     /// it stays clear of every human's predicted path up to the goal (overrides the model's).
     #[arg(long)]
     pub direct_when_clear: bool,
+    /// Learned policies: at the first decision, step away from any human within this many
+    /// metres of the robot's surface (overrides the model's; 0 = off).
+    #[arg(long, value_name = "METRES")]
+    pub start_escape: Option<f64>,
 }
 
 /// `--collision-prediction`'s value, by its YAML name.
@@ -186,6 +190,7 @@ impl Default for PolicyArgs {
             collision_margin_speed: None,
             collision_until_goal: false,
             direct_when_clear: false,
+            start_escape: None,
         }
     }
 }
@@ -280,6 +285,9 @@ impl PolicyArgs {
         if self.direct_when_clear {
             name.push_str("_direct");
         }
+        if let Some(d) = self.start_escape.filter(|d| *d > 0.0) {
+            name.push_str(&format!("_escape{d}m"));
+        }
         if self.nav_params.is_some() {
             name.push_str("_deployed");
         }
@@ -363,6 +371,9 @@ impl PreparedPolicy {
                 }
                 if a.direct_when_clear {
                     policy.set_direct_when_clear(true);
+                }
+                if let Some(d) = a.start_escape {
+                    policy.set_start_escape(d)?;
                 }
                 policy.set_robot_limits(self.limits)?;
                 Ok(Box::new(policy))

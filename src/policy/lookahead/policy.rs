@@ -175,6 +175,11 @@ impl LookaheadPolicy {
         self.engine.set_collision_until_goal(on);
     }
 
+    /// Sets [`super::LookaheadConfig::start_escape`] (validated: finite, ≥ 0).
+    pub fn set_start_escape(&mut self, metres: f64) -> Result<(), super::LookaheadConfigError> {
+        self.engine.set_start_escape(metres)
+    }
+
     /// Sets [`super::LookaheadConfig::direct_when_clear`].
     pub fn set_direct_when_clear(&mut self, on: bool) {
         self.engine.set_direct_when_clear(on);
