@@ -323,3 +323,20 @@ fn sim_command_writes_one_csv_row_per_step() {
     let y0: f64 = rows[1][3].parse().unwrap();
     assert!(y0 < -1.0, "{y0}");
 }
+
+#[test]
+fn a_closed_pipe_ends_the_cli_without_a_panic() {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_camrl"))
+        .args(["sim", "--humans", "5", "--case", "0"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("camrl runs");
+    // `camrl sim | head -0`: the reader is gone before the first line is written
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{:?}", out.status);
+}

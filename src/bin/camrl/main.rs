@@ -54,7 +54,19 @@ enum Command {
     Load(load_cmd::LoadArgs),
 }
 
+/// A closed pipe (`camrl eval … | head`) ends the process quietly, as it does other Unix
+/// tools: Rust's runtime ignores SIGPIPE, and `println!` then panics on the failed write.
+#[cfg(unix)]
+fn default_sigpipe() {
+    // SAFETY: sets the default disposition of one signal, before any other thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() {
+    #[cfg(unix)]
+    default_sigpipe();
     env_logger::Builder::from_env(
         env_logger::Env::default().default_filter_or("info,rustdds=warn,ros2_client=warn"),
     )
