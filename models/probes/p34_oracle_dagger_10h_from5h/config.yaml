@@ -1,0 +1,58 @@
+name: p34_oracle_dagger_10h_from5h
+output_dir: runs/probes
+model: cam_rl
+net: null
+scenario: circle
+humans: 10
+preset: paper
+train_sim:
+  time_limit: null
+  discomfort_time_scaled: null
+  robot_visible: null
+  goal_first: true
+  social_force_max_speed_factor: null
+robot_limits: null
+seed: 0
+gamma: 0.9
+batch_size: 100
+memory_capacity: 100000
+optimizer: sgd
+momentum: 0.9
+max_grad_norm: null
+checkpoint_interval: 100
+imitation:
+  episodes: 1000
+  epochs: 50
+  learning_rate: 0.01
+  demonstrator: oracle
+  safety_space: 0.2
+  clearance_growth: 0.0
+  max_clearance: null
+  from_model: models/probes/p31_oracle_dagger_5h_square/model.safetensors
+  limited_demonstrator: false
+rl:
+  episodes: 300
+  learning_rate: 0.001
+  batches_per_episode: 100
+  epsilon_start: 0.2
+  epsilon_end: 0.05
+  epsilon_decay_episodes: 300
+  target_update_interval: 50
+  validation_interval: 150
+  validation_cases: 300
+  pipeline: true
+  store_timeouts: false
+  timeout_penalty: null
+  targets: oracle
+  demonstrations_kept: 0
+  value_bound: true
+  lookahead_humans: constant_velocity
+  lookahead_value_after_terminal: false
+  lookahead_collision_horizon: 4.5
+  lookahead_collision_margin: 0.4
+  lookahead_collision_prediction: both
+  lookahead_collision_margin_speed: 1.0
+  lookahead_collision_until_goal: true
+  lookahead_direct_when_clear: false
+  lookahead_start_escape: 2.0
+  oracle_stride: 2
