@@ -163,6 +163,7 @@ fn decision(c: &mut Criterion) {
                 time: 0.0,
                 time_step: 0.25,
                 next_humans: None,
+                human_ids: None,
             };
             let mut engine = Lookahead::new(&LookaheadConfig::default()).expect("default config");
             group.bench_with_input(BenchmarkId::new(label, n), &n, |b, _| {
@@ -183,6 +184,7 @@ fn parts(c: &mut Criterion) {
         time: 0.0,
         time_step: 0.25,
         next_humans: None,
+        human_ids: None,
     };
     let mut group = c.benchmark_group("cam_rl_10_humans");
     let mut engine = Lookahead::new(&LookaheadConfig::default()).expect("default config");
@@ -265,6 +267,7 @@ fn table(filter: &str) {
                 time: 0.0,
                 time_step: 0.25,
                 next_humans: None,
+                human_ids: None,
             };
             let mut engine = Lookahead::new(&LookaheadConfig::default()).expect("default config");
             for _ in 0..100 {

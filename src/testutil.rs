@@ -64,5 +64,6 @@ pub fn observation<'a>(robot: &'a AgentState, humans: &'a [ObservableState]) -> 
         time: 0.0,
         time_step: 0.25,
         next_humans: None,
+        human_ids: None,
     }
 }

@@ -360,6 +360,7 @@ impl Navigator {
             time: (now.stamp - self.goal_start).max(0.0),
             time_step: self.config.control_period,
             next_humans: None,
+            human_ids: Some(&self.kept_ids),
         };
         let wanted = self
             .policy

@@ -126,6 +126,13 @@ pub struct LookaheadConfig {
     /// starting within 1–2 m (docs/decisions.md).
     #[serde(default)]
     pub start_escape: f64,
+    /// With a collision horizon: also check each held action against every human speeding up
+    /// along its heading at the rate seen since the last decision, up to this speed, m/s
+    /// (default `0`: off; range `[0, ∞)`). A human that starts walking behind the robot reads
+    /// at a fraction of its speed for a second, and the constant-velocity horizon says it never
+    /// catches up (docs/decisions.md). Humans are followed by `Observation::human_ids`.
+    #[serde(default)]
+    pub collision_acceleration_cap: f64,
 }
 
 /// How the collision horizon predicts the humans' paths.
@@ -191,6 +198,7 @@ impl Default for LookaheadConfig {
             collision_until_goal: false,
             direct_when_clear: false,
             start_escape: 0.0,
+            collision_acceleration_cap: 0.0,
         }
     }
 }
@@ -260,6 +268,15 @@ pub struct Lookahead {
     direct: Option<usize>,
     /// The action taken to step away from a human at the first decision (`start_escape`).
     escape: Option<usize>,
+    /// Each human's velocity at the last decision, by identity, and that decision's time
+    /// (`collision_acceleration_cap`).
+    last_seen: std::collections::HashMap<u64, Vec2>,
+    last_time: f64,
+    /// The humans' speeding-up paths of this decision, checked while `speeding_on` (off, or
+    /// no human speeding up).
+    speeding: crowd_rollout::CrowdRollout,
+    speeding_on: bool,
+    along: Vec<f64>,
 }
 
 impl Lookahead {
@@ -273,6 +290,8 @@ impl Lookahead {
     pub const COLLISION_MARGIN_SPEED: Range = Range::NON_NEGATIVE;
     /// Valid start-escape distance, m.
     pub const START_ESCAPE: Range = Range::NON_NEGATIVE;
+    /// Valid speed cap of the speeding-up check, m/s.
+    pub const COLLISION_ACCELERATION_CAP: Range = Range::NON_NEGATIVE;
 
     /// Validates `config` and builds the engine.
     pub fn new(config: &LookaheadConfig) -> Result<Self, LookaheadConfigError> {
@@ -282,6 +301,10 @@ impl Lookahead {
         Self::COLLISION_MARGIN_SPEED
             .check("collision_margin_speed", config.collision_margin_speed)?;
         Self::START_ESCAPE.check("start_escape", config.start_escape)?;
+        Self::COLLISION_ACCELERATION_CAP.check(
+            "collision_acceleration_cap",
+            config.collision_acceleration_cap,
+        )?;
         if let Some(l) = &config.robot_limits {
             l.validate()?;
         }
@@ -305,6 +328,11 @@ impl Lookahead {
             discount: 1.0,
             direct: None,
             escape: None,
+            last_seen: Default::default(),
+            last_time: f64::NEG_INFINITY,
+            speeding: Default::default(),
+            speeding_on: false,
+            along: Vec::new(),
         })
     }
 
@@ -369,6 +397,22 @@ impl Lookahead {
         Self::START_ESCAPE.check("start_escape", metres)?;
         self.config.start_escape = metres;
         Ok(())
+    }
+
+    /// Sets [`LookaheadConfig::collision_acceleration_cap`] (validated: finite, ≥ 0).
+    pub fn set_collision_acceleration_cap(
+        &mut self,
+        speed: f64,
+    ) -> Result<(), LookaheadConfigError> {
+        Self::COLLISION_ACCELERATION_CAP.check("collision_acceleration_cap", speed)?;
+        self.config.collision_acceleration_cap = speed;
+        Ok(())
+    }
+
+    /// Forgets the humans followed between decisions (a new episode or goal).
+    pub fn reset(&mut self) {
+        self.last_seen.clear();
+        self.last_time = f64::NEG_INFINITY;
     }
 
     /// Sets [`LookaheadConfig::robot_limits`] (validated: finite, positive).
@@ -468,6 +512,7 @@ impl Lookahead {
             let steps = (self.config.collision_horizon / dt).ceil() as usize;
             self.rollout.run(obs.humans, dt, steps);
         }
+        self.follow_speeding_up(obs);
         self.values.clear();
         self.scores.clear();
         self.attention.clear();
@@ -556,6 +601,45 @@ impl Lookahead {
         Ok(())
     }
 
+    /// With `collision_acceleration_cap`: each human's speeding-up rate since the last
+    /// decision (matched by identity; none for a new one, a slowing one, or after a gap of
+    /// more than 1.5 steps) and its paths over the horizon into `speeding`; then remembers
+    /// this decision's velocities.
+    fn follow_speeding_up(&mut self, obs: &Observation<'_>) {
+        let cap = self.config.collision_acceleration_cap;
+        self.speeding_on = false;
+        if cap <= 0.0 || self.config.collision_horizon <= 0.0 {
+            return;
+        }
+        let dt = obs.time_step;
+        let id = |i: usize| {
+            obs.human_ids
+                .and_then(|ids| ids.get(i).copied())
+                .unwrap_or(i as u64)
+        };
+        let elapsed = obs.time - self.last_time;
+        let recent = elapsed > 1e-9 && elapsed < 1.5 * dt;
+        self.along.clear();
+        for (i, h) in obs.humans.iter().enumerate() {
+            let rate = match self.last_seen.get(&id(i)) {
+                Some(before) if recent => (h.velocity.norm() - before.norm()).max(0.0) / elapsed,
+                _ => 0.0,
+            };
+            self.along.push(rate);
+        }
+        if self.along.iter().any(|a| *a > 0.0) {
+            let steps = (self.config.collision_horizon / dt).ceil() as usize;
+            self.speeding
+                .run_speeding_up(obs.humans, &self.along, cap, dt, steps);
+            self.speeding_on = true;
+        }
+        self.last_seen.clear();
+        for (i, h) in obs.humans.iter().enumerate() {
+            self.last_seen.insert(id(i), h.velocity);
+        }
+        self.last_time = obs.time;
+    }
+
     /// With `start_escape`, at the first decision and a human within it: the action whose
     /// step ends farthest from the nearest human (the humans where they stand; ties to the
     /// lower index).
@@ -606,6 +690,13 @@ impl Lookahead {
                 .unwrap_or(f64::INFINITY)
         } else {
             f64::INFINITY
+        };
+        let orca = if self.speeding_on {
+            self.speeding
+                .first_contact(&robot.position, &v, robot.radius, margin, horizon)
+                .map_or(orca, |t| t.min(orca))
+        } else {
+            orca
         };
         if !straight {
             return orca;
@@ -884,6 +975,7 @@ mod tests {
         }];
         let o = Observation {
             next_humans: Some(&next),
+            human_ids: None,
             ..obs(&r, &now)
         };
         engine.prepare(&o).unwrap();
@@ -898,6 +990,7 @@ mod tests {
         // A forecast of the wrong length is an error, not a silent fallback.
         let o = Observation {
             next_humans: Some(&[]),
+            human_ids: None,
             ..obs(&r, &now)
         };
         assert!(engine.prepare(&o).is_err());
@@ -1252,6 +1345,50 @@ mod tests {
             ..Default::default()
         })
         .is_err());
+    }
+
+    /// With `collision_acceleration_cap`, a human behind the robot that sped up from 0.5 to
+    /// 1 m/s since the last decision is seen catching a robot going straight at 1 m/s, which
+    /// the constant-velocity horizon calls clear; the human is followed by its id, whatever
+    /// its place in the list, and a human seen for the first time has no rate.
+    #[test]
+    fn a_human_speeding_up_behind_the_robot_rules_out_running_ahead_of_it() {
+        let r = robot((0.0, 10.0));
+        let straight = straight_up();
+        let other = crate::testutil::human((8.0, 8.0), (0.0, 0.0));
+        let decide = |cap: f64, ids: [[u64; 2]; 2]| {
+            let mut l = Lookahead::new(&LookaheadConfig {
+                collision_horizon: 3.5,
+                collision_acceleration_cap: cap,
+                ..Default::default()
+            })
+            .unwrap();
+            let before = [other, crate::testutil::human((0.0, -1.7), (0.0, 0.5))];
+            let o = Observation {
+                human_ids: Some(&ids[0]),
+                ..obs(&r, &before)
+            };
+            l.evaluate(&Toward, &o).unwrap();
+            // a quarter second later, listed first now
+            let now = [crate::testutil::human((0.0, -1.5), (0.0, 1.0)), other];
+            let o = Observation {
+                time: 0.25,
+                human_ids: Some(&ids[1]),
+                ..obs(&r, &now)
+            };
+            let best = l.evaluate(&Toward, &o).unwrap();
+            (best, l.contacts()[straight])
+        };
+        let followed = [[7, 3], [3, 7]];
+        let (best, contact) = decide(0.0, followed);
+        assert_eq!(best, straight);
+        assert!(contact.is_infinite(), "{contact}");
+        let (best, contact) = decide(3.0, followed);
+        assert_ne!(best, straight);
+        assert!(contact > 0.5 && contact < 1.5, "{contact}");
+        // the same humans under new ids: nothing to follow
+        let (best, _) = decide(3.0, [[7, 3], [4, 8]]);
+        assert_eq!(best, straight);
     }
 
     /// Boxed in by humans closing from every side, every action touches one: the robot takes

@@ -516,6 +516,7 @@ mod tests {
             time: 0.0,
             time_step: 0.25,
             next_humans: None,
+            human_ids: None,
         };
         let mut fresh = Oracle::new(OracleConfig::default());
         assert!(fresh.act(&obs).is_err());

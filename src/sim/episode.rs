@@ -92,6 +92,7 @@ pub fn run_episode(
             time: world.time,
             time_step: cfg.time_step,
             next_humans: forecast.then_some(next_humans.as_slice()),
+            human_ids: None,
         };
         let action = policy
             .act(&obs)

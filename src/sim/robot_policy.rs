@@ -22,6 +22,10 @@ pub struct Observation<'a> {
     /// can tell (training: [`super::Simulator::forecast_humans`], CrowdNav's `query_env`);
     /// `None` = unknown, as on a robot: a lookahead then predicts constant velocities.
     pub next_humans: Option<&'a [ObservableState]>,
+    /// Stable identities of `humans`, in their order (a tracker's track ids), for what a
+    /// policy follows from one decision to the next; `None`: a human's index is its identity,
+    /// as in the simulator, whose order never changes.
+    pub human_ids: Option<&'a [u64]>,
 }
 
 /// Why a policy could not produce an action.

@@ -161,6 +161,10 @@ pub struct RlConfig {
     /// this many metres, in training and in the model file (default: `0`, off); see
     /// [`LookaheadConfig::start_escape`].
     pub lookahead_start_escape: f64,
+    /// The collision horizon also checks each human speeding up at its observed rate, up to
+    /// this speed, m/s, in training and in the model file (default: `0`, off); see
+    /// [`LookaheadConfig::collision_acceleration_cap`].
+    pub lookahead_collision_acceleration_cap: f64,
     /// With `targets: oracle`, relabel and store every this many states of an episode
     /// (default: `1`, all): the oracle's search is the cost (probe p26, stride 2: ≈ 0.3 RL
     /// episodes/s, against ≈ 1 without relabelling).
@@ -281,6 +285,7 @@ impl Default for RlConfig {
             lookahead_collision_until_goal: false,
             lookahead_direct_when_clear: false,
             lookahead_start_escape: 0.0,
+            lookahead_collision_acceleration_cap: 0.0,
             oracle_stride: 1,
         }
     }
@@ -442,6 +447,7 @@ impl TrainConfig {
             collision_until_goal: self.rl.lookahead_collision_until_goal,
             direct_when_clear: self.rl.lookahead_direct_when_clear,
             start_escape: self.rl.lookahead_start_escape,
+            collision_acceleration_cap: self.rl.lookahead_collision_acceleration_cap,
             ..LookaheadConfig::for_sim(&self.train_sim_config())
         }
     }

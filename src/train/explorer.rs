@@ -164,6 +164,7 @@ pub fn sample_episode(
             time: world.time,
             time_step: cfg.time_step,
             next_humans: forecast.then_some(next_humans.as_slice()),
+            human_ids: None,
         };
         if let Some(b) = backup.as_deref_mut() {
             backups.push(b.value(&obs).map_err(EpisodeError::Backup)?);
@@ -171,6 +172,7 @@ pub fn sample_episode(
         // The policy sees the forecast only when it asked for it.
         let obs = Observation {
             next_humans: wants.then_some(next_humans.as_slice()),
+            human_ids: None,
             ..obs
         };
         let action = policy.act(&obs)?;

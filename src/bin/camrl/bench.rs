@@ -672,6 +672,7 @@ fn sim_steps_per_second(n: usize, budget: Duration) -> Result<f64> {
                 time: world.time,
                 time_step: cfg.time_step,
                 next_humans: None,
+                human_ids: None,
             };
             let action = robot.act(&obs)?;
             let r = sim.step(&mut world, &cfg, action)?;
@@ -716,6 +717,7 @@ fn decision_latency(
         time: 0.0,
         time_step: cfg.time_step,
         next_humans: None,
+        human_ids: None,
     };
     for _ in 0..5 {
         policy.act(&obs)?;

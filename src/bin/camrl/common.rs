@@ -165,6 +165,11 @@ pub struct PolicyArgs {
     /// metres of the robot's surface (overrides the model's; 0 = off).
     #[arg(long, value_name = "METRES")]
     pub start_escape: Option<f64>,
+    /// Learned policies: the collision horizon also checks each human speeding up along its
+    /// heading at the rate seen since the last decision, up to this speed, m/s (overrides the
+    /// model's; 0 = off).
+    #[arg(long, value_name = "M/S")]
+    pub collision_acceleration_cap: Option<f64>,
 }
 
 /// `--collision-prediction`'s value, by its YAML name.
@@ -191,6 +196,7 @@ impl Default for PolicyArgs {
             collision_until_goal: false,
             direct_when_clear: false,
             start_escape: None,
+            collision_acceleration_cap: None,
         }
     }
 }
@@ -288,6 +294,9 @@ impl PolicyArgs {
         if let Some(d) = self.start_escape.filter(|d| *d > 0.0) {
             name.push_str(&format!("_escape{d}m"));
         }
+        if let Some(c) = self.collision_acceleration_cap.filter(|c| *c > 0.0) {
+            name.push_str(&format!("_speedingup{c}"));
+        }
         if self.nav_params.is_some() {
             name.push_str("_deployed");
         }
@@ -374,6 +383,9 @@ impl PreparedPolicy {
                 }
                 if let Some(d) = a.start_escape {
                     policy.set_start_escape(d)?;
+                }
+                if let Some(c) = a.collision_acceleration_cap {
+                    policy.set_collision_acceleration_cap(c)?;
                 }
                 policy.set_robot_limits(self.limits)?;
                 Ok(Box::new(policy))

@@ -77,6 +77,41 @@ impl CrowdRollout {
         }
     }
 
+    /// Rolls `humans` forward `steps` steps of `dt` s, each speeding up along its heading at
+    /// its rate in `along` (m/s², ≥ 0) up to `cap` m/s, then holding that speed: the paths of
+    /// humans still accelerating (a Social Force human needs about a second to reach its
+    /// preferred speed).
+    pub fn run_speeding_up(
+        &mut self,
+        humans: &[ObservableState],
+        along: &[f64],
+        cap: f64,
+        dt: f64,
+        steps: usize,
+    ) {
+        self.dt = dt;
+        self.radii.clear();
+        self.radii.extend(humans.iter().map(|h| h.radius));
+        self.states.clear();
+        self.states.extend_from_slice(humans);
+        self.positions.resize_with(steps + 1, Vec::new);
+        for k in 0..=steps {
+            self.positions[k].clear();
+            self.positions[k].extend(self.states.iter().map(|h| h.position));
+            for (h, a) in self.states.iter_mut().zip(along) {
+                let speed = h.velocity.norm();
+                let faster = (speed + a * dt).min(cap.max(speed));
+                let v = if speed > 1e-9 {
+                    h.velocity * (faster / speed)
+                } else {
+                    h.velocity
+                };
+                h.position += (h.velocity + v) * (0.5 * dt);
+                h.velocity = v;
+            }
+        }
+    }
+
     /// The first time within `horizon` s at which a disc of `radius` starting at `position` and
     /// moving at `velocity` comes within `margin(i)` of rolled-out human i, or `None`.
     pub fn first_contact(
@@ -133,6 +168,30 @@ mod tests {
             assert!(d > 0.6 - 1e-6, "step {k}: {d}");
         }
         assert!(r.positions[12][0].y > 0.1 && r.positions[12][1].y < -0.1);
+    }
+
+    #[test]
+    fn a_human_speeding_up_reaches_the_cap_and_holds_it() {
+        let mut r = CrowdRollout::default();
+        let h = [human((0.0, 0.0), (1.0, 0.0)), human((0.0, 5.0), (0.0, 0.0))];
+        r.run_speeding_up(&h, &[2.0, 2.0], 2.0, 0.25, 8);
+        // 1 → 2 m/s over 0.5 s (x = 0.75), then 2 m/s for 1.5 s
+        assert!(
+            (r.positions[2][0].x - 0.75).abs() < 1e-9,
+            "{:?}",
+            r.positions[2][0]
+        );
+        assert!(
+            (r.positions[8][0].x - 3.75).abs() < 1e-9,
+            "{:?}",
+            r.positions[8][0]
+        );
+        assert!(r.positions[8][0].y.abs() < 1e-12);
+        // a standing human has no heading to speed up along
+        assert_eq!(r.positions[8][1], Vec2::new(0.0, 5.0));
+        // a cap below the present speed does not slow anyone down
+        r.run_speeding_up(&h[..1], &[2.0], 0.5, 0.25, 4);
+        assert!((r.positions[4][0].x - 1.0).abs() < 1e-9);
     }
 
     #[test]

@@ -72,7 +72,7 @@ impl From<Box<dyn ValueNet>> for SharedNet {
 ///     position: Vec2::new(0.0, -8.0), velocity: Vec2::zeros(), radius: 0.3,
 ///     goal: Vec2::new(0.0, 8.0), v_pref: 1.0, heading: 0.0,
 /// };
-/// let obs = Observation { robot: &robot, humans: &[], time: 0.0, time_step: 0.25, next_humans: None };
+/// let obs = Observation { robot: &robot, humans: &[], time: 0.0, time_step: 0.25, next_humans: None, human_ids: None };
 /// let v = policy.act(&obs).unwrap();
 /// assert!(v.norm() <= 1.0 + 1e-9);
 /// assert_eq!(policy.last_values().len(), 81);
@@ -175,6 +175,14 @@ impl LookaheadPolicy {
         self.engine.set_collision_until_goal(on);
     }
 
+    /// Sets [`super::LookaheadConfig::collision_acceleration_cap`] (validated: finite, ≥ 0).
+    pub fn set_collision_acceleration_cap(
+        &mut self,
+        speed: f64,
+    ) -> Result<(), super::LookaheadConfigError> {
+        self.engine.set_collision_acceleration_cap(speed)
+    }
+
     /// Sets [`super::LookaheadConfig::start_escape`] (validated: finite, ≥ 0).
     pub fn set_start_escape(&mut self, metres: f64) -> Result<(), super::LookaheadConfigError> {
         self.engine.set_start_escape(metres)
@@ -271,6 +279,7 @@ impl RobotPolicy for LookaheadPolicy {
     }
 
     fn reset(&mut self) {
+        self.engine.reset();
         self.last_index = None;
         self.last_explored = false;
         self.next_state = None;

@@ -86,6 +86,7 @@ fn model_file(bytes: &[u8]) -> Verdict {
         time: 0.0,
         time_step: 0.25,
         next_humans: None,
+        human_ids: None,
     };
     match policy.act(&obs) {
         Ok(v) => {
