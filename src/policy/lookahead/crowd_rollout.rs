@@ -23,18 +23,29 @@ pub struct CrowdRollout {
 }
 
 impl CrowdRollout {
-    /// Rolls `humans` forward `steps` steps of `dt` s.
-    pub fn run(&mut self, humans: &[ObservableState], dt: f64, steps: usize) {
-        let params = OrcaParams::default();
+    /// Starts a roll-out of `humans` over `steps` steps of `dt` s: their radii and states.
+    fn start(&mut self, humans: &[ObservableState], dt: f64, steps: usize) {
         self.dt = dt;
         self.radii.clear();
         self.radii.extend(humans.iter().map(|h| h.radius));
         self.states.clear();
         self.states.extend_from_slice(humans);
         self.positions.resize_with(steps + 1, Vec::new);
+    }
+
+    /// Records the states' positions as step `k`.
+    fn record(&mut self, k: usize) {
+        let (positions, states) = (&mut self.positions[k], &self.states);
+        positions.clear();
+        positions.extend(states.iter().map(|h| h.position));
+    }
+
+    /// Rolls `humans` forward `steps` steps of `dt` s.
+    pub fn run(&mut self, humans: &[ObservableState], dt: f64, steps: usize) {
+        let params = OrcaParams::default();
+        self.start(humans, dt, steps);
         for k in 0..=steps {
-            self.positions[k].clear();
-            self.positions[k].extend(self.states.iter().map(|h| h.position));
+            self.record(k);
             if k == steps {
                 break;
             }
@@ -89,15 +100,9 @@ impl CrowdRollout {
         dt: f64,
         steps: usize,
     ) {
-        self.dt = dt;
-        self.radii.clear();
-        self.radii.extend(humans.iter().map(|h| h.radius));
-        self.states.clear();
-        self.states.extend_from_slice(humans);
-        self.positions.resize_with(steps + 1, Vec::new);
+        self.start(humans, dt, steps);
         for k in 0..=steps {
-            self.positions[k].clear();
-            self.positions[k].extend(self.states.iter().map(|h| h.position));
+            self.record(k);
             for (h, a) in self.states.iter_mut().zip(along) {
                 let speed = h.velocity.norm();
                 let faster = (speed + a * dt).min(cap.max(speed));
