@@ -509,8 +509,7 @@ impl Lookahead {
         }));
         let has_margin = margin > 0.0;
         if rolled {
-            let steps = (self.config.collision_horizon / dt).ceil() as usize;
-            self.rollout.run(obs.humans, dt, steps);
+            self.rollout.run(obs.humans, dt, self.horizon_steps(dt));
         }
         self.follow_speeding_up(obs);
         self.values.clear();
@@ -601,6 +600,11 @@ impl Lookahead {
         Ok(())
     }
 
+    /// Steps of `dt` s that cover the collision horizon: the length of every roll-out.
+    fn horizon_steps(&self, dt: f64) -> usize {
+        (self.config.collision_horizon / dt).ceil() as usize
+    }
+
     /// With `collision_acceleration_cap`: each human's speeding-up rate since the last
     /// decision (matched by identity; none for a new one, a slowing one, or after a gap of
     /// more than 1.5 steps) and its paths over the horizon into `speeding`; then remembers
@@ -628,7 +632,7 @@ impl Lookahead {
             self.along.push(rate);
         }
         if self.along.iter().any(|a| *a > 0.0) {
-            let steps = (self.config.collision_horizon / dt).ceil() as usize;
+            let steps = self.horizon_steps(dt);
             self.speeding
                 .run_speeding_up(obs.humans, &self.along, cap, dt, steps);
             self.speeding_on = true;
