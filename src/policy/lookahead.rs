@@ -105,6 +105,13 @@ pub struct LookaheadConfig {
     /// or beside a goal it stands next to (test cases with 5 humans: most timeouts).
     #[serde(default)]
     pub collision_margin_speed: f64,
+    /// With `collision_margin_speed`: above that speed the margin keeps growing in
+    /// proportion, up to this many metres (default `0`: capped at `collision_margin`; range
+    /// `[0, ∞)`). The margin then reads as a time headway — the distance a human covers in
+    /// `collision_margin / collision_margin_speed` seconds — so a human at 2–3 m/s, whose
+    /// heading swings by a metre within a second in a crowd, is given room in proportion.
+    #[serde(default)]
+    pub collision_margin_max: f64,
     /// Check each held action only until it would reach the goal (default: `false`: the
     /// whole horizon): the episode ends there, and on a robot the navigator stops; a human
     /// beyond the goal otherwise rules out the approach to it.
@@ -195,6 +202,7 @@ impl Default for LookaheadConfig {
             collision_margin: 0.0,
             collision_prediction: CollisionPrediction::ConstantVelocity,
             collision_margin_speed: 0.0,
+            collision_margin_max: 0.0,
             collision_until_goal: false,
             direct_when_clear: false,
             start_escape: 0.0,
@@ -288,6 +296,8 @@ impl Lookahead {
     pub const COLLISION_MARGIN: Range = Range::NON_NEGATIVE;
     /// Valid full-margin speed, m/s.
     pub const COLLISION_MARGIN_SPEED: Range = Range::NON_NEGATIVE;
+    /// Valid largest margin of a fast human, m.
+    pub const COLLISION_MARGIN_MAX: Range = Range::NON_NEGATIVE;
     /// Valid start-escape distance, m.
     pub const START_ESCAPE: Range = Range::NON_NEGATIVE;
     /// Valid speed cap of the speeding-up check, m/s.
@@ -300,6 +310,7 @@ impl Lookahead {
         Self::COLLISION_MARGIN.check("collision_margin", config.collision_margin)?;
         Self::COLLISION_MARGIN_SPEED
             .check("collision_margin_speed", config.collision_margin_speed)?;
+        Self::COLLISION_MARGIN_MAX.check("collision_margin_max", config.collision_margin_max)?;
         Self::START_ESCAPE.check("start_escape", config.start_escape)?;
         Self::COLLISION_ACCELERATION_CAP.check(
             "collision_acceleration_cap",
@@ -373,6 +384,13 @@ impl Lookahead {
     /// Sets [`LookaheadConfig::collision_prediction`].
     pub fn set_collision_prediction(&mut self, prediction: CollisionPrediction) {
         self.config.collision_prediction = prediction;
+    }
+
+    /// Sets [`LookaheadConfig::collision_margin_max`] (validated: finite, ≥ 0).
+    pub fn set_collision_margin_max(&mut self, metres: f64) -> Result<(), LookaheadConfigError> {
+        Self::COLLISION_MARGIN_MAX.check("collision_margin_max", metres)?;
+        self.config.collision_margin_max = metres;
+        Ok(())
     }
 
     /// Sets [`LookaheadConfig::collision_margin_speed`] (validated: finite, ≥ 0).
@@ -499,10 +517,12 @@ impl Lookahead {
             self.config.collision_margin,
             self.config.collision_margin_speed,
         );
+        // the largest margin: the full one, or a fast human's (`collision_margin_max`)
+        let most = margin.max(self.config.collision_margin_max);
         self.margins.clear();
         self.margins.extend(obs.humans.iter().map(|h| {
             if full_speed > 0.0 {
-                margin * (h.velocity.norm() / full_speed).min(1.0)
+                (margin * h.velocity.norm() / full_speed).min(most)
             } else {
                 margin
             }
@@ -1247,6 +1267,42 @@ mod tests {
         assert_eq!(contact(slow, 0.5).1, contact(slow, 0.0).1);
         assert!(Lookahead::new(&LookaheadConfig {
             collision_margin_speed: f64::NAN,
+            ..Default::default()
+        })
+        .is_err());
+    }
+
+    /// With `collision_margin_max`, a human faster than the full-margin speed gets a margin in
+    /// proportion to its speed (a time headway) up to that many metres; slower ones keep
+    /// theirs.
+    #[test]
+    fn a_fast_human_gets_a_margin_in_proportion_up_to_the_largest() {
+        let r = robot((0.0, 10.0));
+        let straight = straight_up();
+        let contact = |human: ObservableState, most: f64| {
+            let mut l = Lookahead::new(&LookaheadConfig {
+                collision_horizon: 4.0,
+                collision_margin: 0.2,
+                collision_margin_speed: 1.0,
+                collision_margin_max: most,
+                ..Default::default()
+            })
+            .unwrap();
+            l.evaluate(&Toward, &obs(&r, &[human])).unwrap();
+            l.contacts()[straight]
+        };
+        // walking down at 2 m/s, 0.3 m of surface gap beside the line: the capped margin
+        // (0.2 m) clears it; in proportion (0.4 m) it does not, unless capped at 0.25 m
+        let fast = crate::testutil::human((0.9, 3.0), (0.0, -2.0));
+        assert!(contact(fast, 0.0).is_infinite());
+        assert!(contact(fast, 0.5).is_finite());
+        assert!(contact(fast, 0.25).is_infinite());
+        // below the full-margin speed nothing changes (0.5 m/s: 0.1 m, clear of 0.15 m)
+        let slow = crate::testutil::human((0.75, 3.0), (0.0, -0.5));
+        assert_eq!(contact(slow, 0.5), contact(slow, 0.0));
+        assert!(contact(slow, 0.5).is_infinite());
+        assert!(Lookahead::new(&LookaheadConfig {
+            collision_margin_max: -1.0,
             ..Default::default()
         })
         .is_err());

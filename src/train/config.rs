@@ -149,6 +149,10 @@ pub struct RlConfig {
     /// training and in the model file (default: `0`: every human the full margin); see
     /// [`LookaheadConfig::collision_margin_speed`].
     pub lookahead_collision_margin_speed: f64,
+    /// Above `lookahead_collision_margin_speed` the margin keeps growing with a human's speed
+    /// up to this many metres, in training and in the model file (default: `0`: capped at the
+    /// margin); see [`LookaheadConfig::collision_margin_max`].
+    pub lookahead_collision_margin_max: f64,
     /// The collision horizon checks each held action only until it would reach the goal, in
     /// training and in the model file (default: `false`); see
     /// [`LookaheadConfig::collision_until_goal`].
@@ -282,6 +286,7 @@ impl Default for RlConfig {
             lookahead_collision_margin: 0.0,
             lookahead_collision_prediction: CollisionPrediction::ConstantVelocity,
             lookahead_collision_margin_speed: 0.0,
+            lookahead_collision_margin_max: 0.0,
             lookahead_collision_until_goal: false,
             lookahead_direct_when_clear: false,
             lookahead_start_escape: 0.0,
@@ -444,6 +449,7 @@ impl TrainConfig {
             collision_margin: self.rl.lookahead_collision_margin,
             collision_prediction: self.rl.lookahead_collision_prediction,
             collision_margin_speed: self.rl.lookahead_collision_margin_speed,
+            collision_margin_max: self.rl.lookahead_collision_margin_max,
             collision_until_goal: self.rl.lookahead_collision_until_goal,
             direct_when_clear: self.rl.lookahead_direct_when_clear,
             start_escape: self.rl.lookahead_start_escape,
@@ -492,6 +498,10 @@ impl TrainConfig {
         Lookahead::COLLISION_MARGIN_SPEED.check(
             "rl.lookahead_collision_margin_speed",
             rl.lookahead_collision_margin_speed,
+        )?;
+        Lookahead::COLLISION_MARGIN_MAX.check(
+            "rl.lookahead_collision_margin_max",
+            rl.lookahead_collision_margin_max,
         )?;
         if rl.targets == TargetKind::GreedyBackup
             && (rl.store_timeouts || rl.timeout_penalty.is_some())

@@ -153,6 +153,11 @@ pub struct PolicyArgs {
     /// 0 = every human the full margin).
     #[arg(long, value_name = "M/S")]
     pub collision_margin_speed: Option<f64>,
+    /// Learned policies: above `--collision-margin-speed` the margin keeps growing with a
+    /// human's speed, up to this many metres (overrides the model's; 0 = capped at the
+    /// collision margin).
+    #[arg(long, value_name = "METRES")]
+    pub collision_margin_max: Option<f64>,
     /// Learned policies: check each held action only until it would reach the goal
     /// (overrides the model's).
     #[arg(long)]
@@ -193,6 +198,7 @@ impl Default for PolicyArgs {
             collision_margin: None,
             collision_prediction: None,
             collision_margin_speed: None,
+            collision_margin_max: None,
             collision_until_goal: false,
             direct_when_clear: false,
             start_escape: None,
@@ -285,6 +291,9 @@ impl PolicyArgs {
         if let Some(s) = self.collision_margin_speed.filter(|s| *s > 0.0) {
             name.push_str(&format!("_marginspeed{s}"));
         }
+        if let Some(m) = self.collision_margin_max.filter(|m| *m > 0.0) {
+            name.push_str(&format!("_marginmax{m}m"));
+        }
         if self.collision_until_goal {
             name.push_str("_untilgoal");
         }
@@ -374,6 +383,9 @@ impl PreparedPolicy {
                 }
                 if let Some(s) = a.collision_margin_speed {
                     policy.set_collision_margin_speed(s)?;
+                }
+                if let Some(m) = a.collision_margin_max {
+                    policy.set_collision_margin_max(m)?;
                 }
                 if a.collision_until_goal {
                     policy.set_collision_until_goal(true);

@@ -165,6 +165,11 @@ impl LookaheadPolicy {
         self.engine.set_collision_prediction(prediction);
     }
 
+    /// Sets [`super::LookaheadConfig::collision_margin_max`].
+    pub fn set_collision_margin_max(&mut self, metres: f64) -> Result<(), LookaheadConfigError> {
+        self.engine.set_collision_margin_max(metres)
+    }
+
     /// Sets [`super::LookaheadConfig::collision_margin_speed`].
     pub fn set_collision_margin_speed(&mut self, speed: f64) -> Result<(), LookaheadConfigError> {
         self.engine.set_collision_margin_speed(speed)
