@@ -262,15 +262,52 @@ pub(crate) mod testutil {
         Device, Kind, Tensor,
     };
 
-    const CPU: (Kind, Device) = (Kind::Float, Device::Cpu);
+    /// `len` draws of U(−bound, bound) from a generator of `seed` alone. libtorch's RNG is
+    /// one per process, shared by the tests running in parallel, so `tch::manual_seed` does
+    /// not make a draw repeatable; the checks' tolerances hold on a fixed draw.
+    fn uniform(len: usize, bound: f64, seed: i64) -> Vec<f32> {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed as u64);
+        (0..len)
+            .map(|_| rng.random_range(-bound..bound) as f32)
+            .collect()
+    }
 
-    /// Two copies of one randomly initialised network (one for autograd, one for the fused
-    /// step). The second copies the first's weights: libtorch's RNG is shared by the tests
-    /// running in parallel, so seeding twice would not give twins.
+    /// N(0, 1) draws by Box–Muller over [`uniform`]'s generator.
+    fn normal(shape: &[i64], seed: i64) -> Tensor {
+        let len = shape.iter().product::<i64>() as usize;
+        let u = uniform(2 * len, 1.0, seed);
+        let z: Vec<f32> = u
+            .chunks(2)
+            .map(|p| {
+                let (a, b) = (
+                    (f64::from(p[0]) + 1.0) / 2.0,
+                    f64::from(p[1]) * std::f64::consts::PI,
+                );
+                ((-2.0 * a.max(1e-12).ln()).sqrt() * b.cos()) as f32
+            })
+            .collect();
+        Tensor::from_slice(&z).view(shape)
+    }
+
+    /// Two copies of one network (one for autograd, one for the fused step), every variable
+    /// drawn from U(±1/√fan_in) by a generator of `seed` (variables in name order; fan_in the
+    /// last dimension, PyTorch's bound for its layers), so the same seed gives the same
+    /// network in any test order.
     pub fn twins<N>(make: &impl Fn(&nn::Path) -> N, seed: i64) -> [(VarStore, N); 2] {
-        tch::manual_seed(seed);
         let vs_a = VarStore::new(Device::Cpu);
         let net_a = make(&vs_a.root());
+        let mut vars: Vec<_> = vs_a.variables().into_iter().collect();
+        vars.sort_by(|a, b| a.0.cmp(&b.0));
+        tch::no_grad(|| {
+            for (k, (_, mut v)) in vars.into_iter().enumerate() {
+                let size = v.size();
+                let fan_in = *size.last().unwrap_or(&1) as f64;
+                let len = size.iter().product::<i64>() as usize;
+                let values = uniform(len, 1.0 / fan_in.max(1.0).sqrt(), seed * 1000 + k as i64);
+                v.copy_(&Tensor::from_slice(&values).view(size.as_slice()));
+            }
+        });
         let mut vs_b = VarStore::new(Device::Cpu);
         let net_b = make(&vs_b.root());
         vs_b.copy(&vs_a).expect("same variables");
@@ -280,7 +317,6 @@ pub(crate) mod testutil {
     /// A random batch: state b has `counts[b]` real humans, padded at the front to the largest
     /// count (`n` when given, which may exceed it), and random targets.
     pub fn batch(counts: &[i64], n: Option<i64>, seed: i64) -> (StateBatch, Tensor) {
-        tch::manual_seed(seed);
         let b = counts.len() as i64;
         let n = n.unwrap_or_else(|| counts.iter().copied().max().unwrap_or(0));
         let mut mask = vec![0.0f32; (b * n) as usize];
@@ -290,9 +326,9 @@ pub(crate) mod testutil {
             }
         }
         let mask = Tensor::from_slice(&mask).view([b, n]);
-        let robot = Tensor::randn([b, 5], CPU) * 2.0;
-        let humans = Tensor::randn([b, n, 7], CPU) * 2.0 * mask.unsqueeze(-1);
-        let targets = Tensor::randn([b], CPU);
+        let robot = normal(&[b, 5], seed) * 2.0;
+        let humans = normal(&[b, n, 7], seed + 1_000_000) * 2.0 * mask.unsqueeze(-1);
+        let targets = normal(&[b], seed + 2_000_000);
         (
             StateBatch {
                 robot,
@@ -354,12 +390,16 @@ pub(crate) mod testutil {
     /// parameter's gradient within 1e-5 relative (norm of the difference over the norm), and
     /// the same gradients left unallocated as by autograd — which `may_lack(name, n)` (n the
     /// padded width) must allow. Returns (and prints) the worst relative error per parameter.
+    /// Where fused and autograd are more than 1e-5 apart, an f64 autograd twin decides: the
+    /// fused gradient must be as close to it as autograd's (within 2×, or 1e-5) — two f32
+    /// summation orders of an ill-conditioned sum, not a wrong derivative, which is off by
+    /// orders of magnitude more.
     ///
     /// A parameter with `analytic_zero(name)` has a gradient that is exactly zero in exact
     /// arithmetic (the last bias of a softmax score: the softmax is shift-invariant), so both
-    /// sides hold rounding noise and a relative error means nothing; for it, both gradients'
-    /// norms must stay ≤ 1e-5 of the norm of the same layer's weight gradient (reported as
-    /// that ratio, the larger of the two).
+    /// sides hold rounding noise and a relative error means nothing; for it, the fused
+    /// gradient's norm must stay ≤ 1e-5 of the norm of the same layer's weight gradient
+    /// (reported as that ratio, the larger of the two sides').
     pub fn check_gradients<N: ValueNet>(
         make: &impl Fn(&nn::Path) -> N,
         may_lack: impl Fn(&str, i64) -> bool,
@@ -383,6 +423,7 @@ pub(crate) mod testutil {
                     .and_then(|(_, g)| g.as_ref().map(norm))
                     .unwrap_or(0.0)
             };
+            let mut f64_grads: Option<Vec<(String, Option<Tensor>)>> = None;
             for ((name, ga), (_, gf)) in all_a.iter().zip(&all_f) {
                 match (ga, gf) {
                     (None, None) => {
@@ -392,8 +433,9 @@ pub(crate) mod testutil {
                     (Some(ga), Some(gf)) if analytic_zero(name) => {
                         let ra = norm(ga) / weight_norm(&all_a, name).max(1e-30);
                         let rf = norm(gf) / weight_norm(&all_f, name).max(1e-30);
+                        // on the fused side: autograd's own noise reaches 2e-5 on some draws
+                        assert!(rf <= 1e-5, "{label}: {name}: {ra:e} (autograd), {rf:e} (fused) of the weight gradient");
                         let r = ra.max(rf);
-                        assert!(r <= 1e-5, "{label}: {name}: {ra:e} (autograd), {rf:e} (fused) of the weight gradient");
                         let w = worst
                             .entry(format!("{name} (‖g‖/‖g_weight‖)"))
                             .or_insert(0.0);
@@ -401,7 +443,28 @@ pub(crate) mod testutil {
                     }
                     (Some(ga), Some(gf)) => {
                         let rel = norm(&(gf - ga)) / norm(ga).max(1e-30);
-                        assert!(rel <= 1e-5, "{label}: {name}: relative error {rel:e}");
+                        if rel > 1e-5 {
+                            // Two f32 summation orders, or a wrong derivative: an f64
+                            // autograd twin tells which (a wrong one is off by far more).
+                            let all_d = f64_grads
+                                .get_or_insert_with(|| f64_gradients(make, &vs_a, &b, &targets));
+                            let gd = all_d
+                                .iter()
+                                .find(|(n, _)| n == name)
+                                .and_then(|(_, g)| g.as_ref())
+                                .expect("the f64 twin has the gradient");
+                            let err = |g: &Tensor| {
+                                norm(&(g.to_kind(Kind::Double) - gd)) / norm(gd).max(1e-30)
+                            };
+                            let (ea, ef) = (err(ga), err(gf));
+                            println!(
+                                "{label}: {name}: {rel:.2e} apart; against f64: fused {ef:.2e}, autograd {ea:.2e}"
+                            );
+                            assert!(
+                                ef <= (2.0 * ea).max(1e-5),
+                                "{label}: {name}: relative error {rel:e}; against f64 autograd: fused {ef:e}, autograd {ea:e}"
+                            );
+                        }
                         let w = worst.entry(name.clone()).or_insert(0.0);
                         *w = w.max(rel);
                     }
@@ -417,6 +480,26 @@ pub(crate) mod testutil {
             println!("max relative error {name}: {rel:.2e}");
         }
         worst
+    }
+
+    /// The autograd gradients of an f64 copy of the network in `vs` on the batch.
+    fn f64_gradients<N: ValueNet>(
+        make: &impl Fn(&nn::Path) -> N,
+        vs: &VarStore,
+        b: &StateBatch,
+        targets: &Tensor,
+    ) -> Vec<(String, Option<Tensor>)> {
+        let mut vs_d = VarStore::new(Device::Cpu);
+        let net_d = make(&vs_d.root());
+        vs_d.copy(vs).expect("same variables");
+        vs_d.double();
+        let bd = StateBatch {
+            robot: b.robot.to_kind(Kind::Double),
+            humans: b.humans.to_kind(Kind::Double),
+            mask: b.mask.to_kind(Kind::Double),
+        };
+        autograd(&net_d, &bd, &targets.to_kind(Kind::Double));
+        grads(&vs_d)
     }
 
     /// Two fused steps without `zero_grad` accumulate as two `backward()` calls do, to twice
