@@ -7,6 +7,8 @@ mod nav_bad_input;
 mod nav_core;
 // Paired comparison of two real evaluations (ORCA safety space 0 vs 0.15, 20 cases): pairing, counts, Wilcoxon vs a direct computation, `camrl compare`; `camrl sim --csv`.
 mod eval_compare;
+// `camrl bench` on a tiny budget: every figure next to its yardstick, the shipped file's decision mid-crossing, a missing file warned of.
+mod bench_cli;
 // `camrl reproduce` on 2 cases with the shipped models: every row, as deployed and with a visible robot (--add-visible), Table 5 sections.
 mod reproduce;
 // Training end to end on a tiny budget: loss, model file, resume.

@@ -810,6 +810,12 @@ impl Lookahead {
         self.rewards.is_empty()
     }
 
+    /// Whether the last decision also checked humans speeding up
+    /// ([`LookaheadConfig::collision_acceleration_cap`]: on, and a human's speed rose).
+    pub fn speeding_checked(&self) -> bool {
+        self.speeding_on
+    }
+
     /// First contact of each action held within the collision horizon, s (∞: none; empty
     /// with the horizon off) (last decision).
     pub fn contacts(&self) -> &[f64] {

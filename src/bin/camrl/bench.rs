@@ -10,7 +10,9 @@
 //! 2. decision latency: one lookahead over all 81 actions, one libtorch thread, p50/p99, next
 //!    to (a) the matrix products of one decision alone (the network's GEMM shapes at that
 //!    batch, into persistent outputs, as the fused path does them) and (b) the plain tch
-//!    forward (`ValueNet::forward_unfused`, no_grad) of the decision's 81 next states;
+//!    forward (`ValueNet::forward_unfused`, no_grad) of the decision's 81 next states; and
+//!    the decision as shipped (`--model`'s weights and recorded lookahead: collision horizon,
+//!    speeding-up check) 2 s into a crossing, next to the same weights without the horizon;
 //! 3. one SGD step (batch 100, 10 humans), forward + backward + update, p50: tch autograd and,
 //!    where the network has one (CAM-RL, SARL), the fused step (`ValueNet::mse_backward`),
 //!    measured alternately in the same run so that both see the same machine load;
@@ -21,9 +23,7 @@
 
 use anyhow::{Context, Result};
 use camrl::policy::nets::{NetConfig, NetKind, HUMAN_DIM, ROBOT_DIM};
-use camrl::policy::{
-    CollisionPrediction, JointState, LookaheadConfig, LookaheadPolicy, ValueModel,
-};
+use camrl::policy::{JointState, LookaheadConfig, LookaheadPolicy, ValueModel};
 use camrl::sim::{
     case_seed, scenario, Observation, OrcaRobot, Phase, RobotPolicy, ScenarioKind, SimConfig,
     Simulator,
@@ -60,6 +60,10 @@ pub struct BenchArgs {
     /// Also write the table as JSON (machine, load, one object per row) to this file.
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
+    /// The shipped CAM-RL file: its weights and recorded lookahead give the "as shipped"
+    /// decision rows (a warning and no such rows when it cannot be loaded).
+    #[arg(long, value_name = "FILE", default_value = "models/cam_rl.safetensors")]
+    model: PathBuf,
 }
 
 /// Runs `camrl bench`.
@@ -91,15 +95,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         let model = ValueModel::new(&cfg, 0)?;
         let mut policy = LookaheadPolicy::new(Box::new(model), &LookaheadConfig::default())?;
         let mut shipped = match kind {
-            NetKind::CamRl => Some(LookaheadPolicy::new(
-                Box::new(ValueModel::new(&cfg, 0)?),
-                &LookaheadConfig {
-                    collision_horizon: 3.5,
-                    collision_margin: 0.4,
-                    collision_prediction: CollisionPrediction::Both,
-                    ..LookaheadConfig::default()
-                },
-            )?),
+            NetKind::CamRl => shipped_pair(&a.model),
             _ => None,
         };
         for &n in &a.decision_humans {
@@ -127,23 +123,31 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 unit: "ms".into(),
             });
             table.push(row.with_ratio());
-            if let Some(shipped) = shipped.as_mut() {
-                // What the node runs with the shipped file: the collision horizon over the
-                // straight and the ORCA-rolled-out human paths on top of the same forward.
-                let h = decision_latency(shipped, n, budget)?;
+            if let Some((shipped, bare)) = shipped.as_mut() {
+                // What the node runs with the shipped file, mid-crossing: its whole recorded
+                // lookahead (collision horizon over straight, ORCA-rolled-out and, for humans
+                // still speeding up, speeding-up paths) against the same weights without it.
+                let s = shipped_latency(shipped, n, budget)?;
+                let b = shipped_latency(bare, n, budget)?;
                 let name = format!(
-                    "decision, {kind:?}, {} actions, one thread, 3.5 s horizon over straight + ORCA paths",
-                    h.states
+                    "decision as shipped ({}), {} actions, one thread, mid-crossing{}",
+                    a.model.display(),
+                    s.states,
+                    if s.speeding {
+                        ", speeding-up paths checked"
+                    } else {
+                        ""
+                    }
                 );
                 let mut row = Row::new(
                     &name,
                     format!("{n} humans"),
                     "ms",
-                    vec![("p50".into(), h.p50), ("p99".into(), h.p99)],
+                    vec![("p50".into(), s.p50), ("p99".into(), s.p99)],
                 );
                 row.yardstick = Some(Yardstick {
-                    name: "the same decision without the collision horizon".into(),
-                    value: d.p50,
+                    name: "the same weights and state without the collision horizon".into(),
+                    value: b.p50,
                     unit: "ms".into(),
                 });
                 table.push(row.with_ratio());
@@ -703,6 +707,84 @@ struct DecisionTiming {
 
 /// p50 and p99 of one decision with `n` humans of a paper-preset world, ms, and the plain
 /// tch forward of its next states (alternating with the decisions).
+/// The shipped file's policy (its recorded lookahead) and the same weights with the collision
+/// horizon and the start escape off; `None`, with a warning, when the file does not load.
+fn shipped_pair(path: &std::path::Path) -> Option<(LookaheadPolicy, LookaheadPolicy)> {
+    let load = || -> Result<(LookaheadPolicy, LookaheadPolicy)> {
+        let model = camrl::policy::PolicyModel::load(path)?;
+        let shipped = model.policy()?;
+        let mut bare = model.policy()?;
+        bare.set_collision_horizon(0.0)?;
+        bare.set_start_escape(0.0)?;
+        Ok((shipped, bare))
+    };
+    match load() {
+        Ok(pair) => Some(pair),
+        Err(e) => {
+            log::warn!("no \"decision as shipped\" rows: {}: {e:#}", path.display());
+            None
+        }
+    }
+}
+
+/// Timing of a shipped decision mid-crossing.
+struct ShippedTiming {
+    states: usize,
+    p50: f64,
+    p99: f64,
+    /// The speeding-up paths were checked (a human's speed rose since the decision before).
+    speeding: bool,
+}
+
+/// One decision of `policy` 2 s into test case 0 with `n` humans walking (the robot at its
+/// start, invisible), after the decision one step earlier (untimed, so that the humans'
+/// speeding-up is seen as the node sees it): the state the node decides on mid-crossing,
+/// not the first decision, where every human stands.
+fn shipped_latency(
+    policy: &mut LookaheadPolicy,
+    n: usize,
+    budget: Duration,
+) -> Result<ShippedTiming> {
+    let cfg = SimConfig::default();
+    let mut world = scenario::generate(ScenarioKind::Circle, &cfg, n, case_seed(Phase::Test, 0));
+    let mut sim = Simulator::new();
+    let mut before = Vec::new();
+    for _ in 0..8 {
+        before = world.observed_humans();
+        sim.step(&mut world, &cfg, camrl::geometry::vec2(0.0, 0.0))?;
+    }
+    let now = world.observed_humans();
+    let obs = |humans, time| Observation {
+        robot: &world.robot,
+        humans,
+        time,
+        time_step: cfg.time_step,
+        next_humans: None,
+        human_ids: None,
+    };
+    let (earlier, later) = (
+        obs(&before, world.time - cfg.time_step),
+        obs(&now, world.time),
+    );
+    let mut samples = Vec::new();
+    let mut speeding = false;
+    let start = Instant::now();
+    while start.elapsed() < budget || samples.len() < 20 {
+        policy.reset();
+        policy.act(&earlier)?;
+        let t = Instant::now();
+        policy.act(&later)?;
+        samples.push(t.elapsed().as_secs_f64() * 1e3);
+        speeding = policy.lookahead().speeding_checked();
+    }
+    Ok(ShippedTiming {
+        states: policy.lookahead().len(),
+        p50: percentile(&mut samples, 0.5),
+        p99: percentile(&mut samples, 0.99),
+        speeding,
+    })
+}
+
 fn decision_latency(
     policy: &mut LookaheadPolicy,
     n: usize,
