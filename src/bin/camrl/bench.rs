@@ -127,8 +127,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 // What the node runs with the shipped file, mid-crossing: its whole recorded
                 // lookahead (collision horizon over straight, ORCA-rolled-out and, for humans
                 // still speeding up, speeding-up paths) against the same weights without it.
-                let s = shipped_latency(shipped, n, budget)?;
-                let b = shipped_latency(bare, n, budget)?;
+                let (s, b) = shipped_latency(shipped, bare, n, budget)?;
                 let name = format!(
                     "decision as shipped ({}), {} actions, one thread, mid-crossing{}",
                     a.model.display(),
@@ -736,15 +735,17 @@ struct ShippedTiming {
     speeding: bool,
 }
 
-/// One decision of `policy` 2 s into test case 0 with `n` humans walking (the robot at its
-/// start, invisible), after the decision one step earlier (untimed, so that the humans'
-/// speeding-up is seen as the node sees it): the state the node decides on mid-crossing,
-/// not the first decision, where every human stands.
+/// One decision 2 s into test case 0 with `n` humans walking (the robot at its start,
+/// invisible), after the decision one step earlier (untimed, so that the humans' speeding-up
+/// is seen as the node sees it): the state the node decides on mid-crossing, not the first
+/// decision, where every human stands. `shipped` and `bare` alternate, so both see the same
+/// machine load.
 fn shipped_latency(
-    policy: &mut LookaheadPolicy,
+    shipped: &mut LookaheadPolicy,
+    bare: &mut LookaheadPolicy,
     n: usize,
     budget: Duration,
-) -> Result<ShippedTiming> {
+) -> Result<(ShippedTiming, ShippedTiming)> {
     let cfg = SimConfig::default();
     let mut world = scenario::generate(ScenarioKind::Circle, &cfg, n, case_seed(Phase::Test, 0));
     let mut sim = Simulator::new();
@@ -766,23 +767,30 @@ fn shipped_latency(
         obs(&before, world.time - cfg.time_step),
         obs(&now, world.time),
     );
-    let mut samples = Vec::new();
-    let mut speeding = false;
+    let mut samples = [Vec::new(), Vec::new()];
+    let mut speeding = [false; 2];
     let start = Instant::now();
-    while start.elapsed() < budget || samples.len() < 20 {
-        policy.reset();
-        policy.act(&earlier)?;
-        let t = Instant::now();
-        policy.act(&later)?;
-        samples.push(t.elapsed().as_secs_f64() * 1e3);
-        speeding = policy.lookahead().speeding_checked();
+    while start.elapsed() < budget || samples[0].len() < 20 {
+        for (k, policy) in [&mut *shipped, &mut *bare].into_iter().enumerate() {
+            policy.reset();
+            policy.act(&earlier)?;
+            let t = Instant::now();
+            policy.act(&later)?;
+            samples[k].push(t.elapsed().as_secs_f64() * 1e3);
+            speeding[k] = policy.lookahead().speeding_checked();
+        }
     }
-    Ok(ShippedTiming {
+    let [mut s, mut b] = samples;
+    let timing = |samples: &mut Vec<f64>, policy: &LookaheadPolicy, speeding| ShippedTiming {
         states: policy.lookahead().len(),
-        p50: percentile(&mut samples, 0.5),
-        p99: percentile(&mut samples, 0.99),
+        p50: percentile(samples, 0.5),
+        p99: percentile(samples, 0.99),
         speeding,
-    })
+    };
+    Ok((
+        timing(&mut s, shipped, speeding[0]),
+        timing(&mut b, bare, speeding[1]),
+    ))
 }
 
 fn decision_latency(
