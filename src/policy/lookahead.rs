@@ -133,6 +133,13 @@ pub struct LookaheadConfig {
     /// starting within 1–2 m (docs/decisions.md).
     #[serde(default)]
     pub start_escape: f64,
+    /// With `start_escape`: the room of a first step is also measured to each human's line
+    /// through the robot's start (default: `false`, to the human alone). A human that walks
+    /// off through the robot's start walks that line, and the step straight away from it
+    /// stays on it (validation cases 192 and 440: caught from behind at 0.5–0.75 s); a step
+    /// across it hedges that and a human walking off elsewhere alike.
+    #[serde(default)]
+    pub start_escape_across: bool,
     /// With a collision horizon: also check each held action against every human speeding up
     /// along its heading at the rate seen since the last decision, up to this speed, m/s
     /// (default `0`: off; range `[0, ∞)`). A human that starts walking behind the robot reads
@@ -206,6 +213,7 @@ impl Default for LookaheadConfig {
             collision_until_goal: false,
             direct_when_clear: false,
             start_escape: 0.0,
+            start_escape_across: false,
             collision_acceleration_cap: 0.0,
         }
     }
@@ -384,6 +392,11 @@ impl Lookahead {
     /// Sets [`LookaheadConfig::collision_prediction`].
     pub fn set_collision_prediction(&mut self, prediction: CollisionPrediction) {
         self.config.collision_prediction = prediction;
+    }
+
+    /// Sets [`LookaheadConfig::start_escape_across`].
+    pub fn set_start_escape_across(&mut self, on: bool) {
+        self.config.start_escape_across = on;
     }
 
     /// Sets [`LookaheadConfig::collision_margin_max`] (validated: finite, ≥ 0).
@@ -675,11 +688,24 @@ impl Lookahead {
         if reach <= 0.0 || !first || !obs.humans.iter().any(|h| gap(&robot.position, h) < reach) {
             return None;
         }
+        let across = self.config.start_escape_across;
         let room = |v: &Vec2| {
             let p = robot.position + v * obs.time_step;
             obs.humans
                 .iter()
-                .map(|h| gap(&p, h))
+                .map(|h| {
+                    let to_human = gap(&p, h);
+                    let line = h.position - robot.position;
+                    let d = line.norm();
+                    if !across || d < 1e-9 || gap(&robot.position, h) >= reach {
+                        return to_human;
+                    }
+                    // distance from p to the line through the human and the robot's start
+                    let off = (line.x * (p - robot.position).y - line.y * (p - robot.position).x)
+                        .abs()
+                        / d;
+                    to_human.min(off - h.radius - robot.radius)
+                })
                 .fold(f64::INFINITY, f64::min)
         };
         let mut best: Option<(usize, f64)> = None;
@@ -1411,6 +1437,28 @@ mod tests {
             ..Default::default()
         })
         .is_err());
+    }
+
+    /// With `start_escape_across`, the first step leaves the line through the human and the
+    /// robot's start (the path of a human walking through it) instead of running along it.
+    #[test]
+    fn across_the_robot_steps_off_the_line_of_a_human_behind_it() {
+        let r = robot((0.0, 10.0));
+        let behind = [crate::testutil::human((0.0, -0.9), (0.0, 0.0))];
+        let mut l = Lookahead::new(&LookaheadConfig {
+            start_escape: 1.0,
+            start_escape_across: true,
+            ..Default::default()
+        })
+        .unwrap();
+        let i = l.evaluate(&Away, &obs(&r, &behind)).unwrap();
+        let v = l.velocity(i).unwrap();
+        // across the line x = 0 at full speed, and not back towards the human
+        assert!(v.x.abs() > 0.9 && v.y > -1e-9, "{v:?}");
+        // a human beyond the distance leaves the values in charge
+        let far = [crate::testutil::human((0.0, -3.0), (0.0, 0.0))];
+        let i = l.evaluate(&Away, &obs(&r, &far)).unwrap();
+        assert!(l.velocity(i).unwrap().y < 0.0);
     }
 
     /// With `collision_acceleration_cap`, a human behind the robot that sped up from 0.5 to

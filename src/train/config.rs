@@ -165,6 +165,10 @@ pub struct RlConfig {
     /// this many metres, in training and in the model file (default: `0`, off); see
     /// [`LookaheadConfig::start_escape`].
     pub lookahead_start_escape: f64,
+    /// The start escape's room is also measured to each near human's line through the robot's
+    /// start, in training and in the model file (default: `false`); see
+    /// [`LookaheadConfig::start_escape_across`].
+    pub lookahead_start_escape_across: bool,
     /// The collision horizon also checks each human speeding up at its observed rate, up to
     /// this speed, m/s, in training and in the model file (default: `0`, off); see
     /// [`LookaheadConfig::collision_acceleration_cap`].
@@ -290,6 +294,7 @@ impl Default for RlConfig {
             lookahead_collision_until_goal: false,
             lookahead_direct_when_clear: false,
             lookahead_start_escape: 0.0,
+            lookahead_start_escape_across: false,
             lookahead_collision_acceleration_cap: 0.0,
             oracle_stride: 1,
         }
@@ -453,6 +458,7 @@ impl TrainConfig {
             collision_until_goal: self.rl.lookahead_collision_until_goal,
             direct_when_clear: self.rl.lookahead_direct_when_clear,
             start_escape: self.rl.lookahead_start_escape,
+            start_escape_across: self.rl.lookahead_start_escape_across,
             collision_acceleration_cap: self.rl.lookahead_collision_acceleration_cap,
             ..LookaheadConfig::for_sim(&self.train_sim_config())
         }

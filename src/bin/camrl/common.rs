@@ -170,6 +170,10 @@ pub struct PolicyArgs {
     /// metres of the robot's surface (overrides the model's; 0 = off).
     #[arg(long, value_name = "METRES")]
     pub start_escape: Option<f64>,
+    /// Learned policies: the start escape steps across each near human's line through the
+    /// robot's start, not only away from the human (overrides the model's).
+    #[arg(long)]
+    pub start_escape_across: bool,
     /// Learned policies: the collision horizon also checks each human speeding up along its
     /// heading at the rate seen since the last decision, up to this speed, m/s (overrides the
     /// model's; 0 = off).
@@ -202,6 +206,7 @@ impl Default for PolicyArgs {
             collision_until_goal: false,
             direct_when_clear: false,
             start_escape: None,
+            start_escape_across: false,
             collision_acceleration_cap: None,
         }
     }
@@ -303,6 +308,9 @@ impl PolicyArgs {
         if let Some(d) = self.start_escape.filter(|d| *d > 0.0) {
             name.push_str(&format!("_escape{d}m"));
         }
+        if self.start_escape_across {
+            name.push_str("_across");
+        }
         if let Some(c) = self.collision_acceleration_cap.filter(|c| *c > 0.0) {
             name.push_str(&format!("_speedingup{c}"));
         }
@@ -395,6 +403,9 @@ impl PreparedPolicy {
                 }
                 if let Some(d) = a.start_escape {
                     policy.set_start_escape(d)?;
+                }
+                if a.start_escape_across {
+                    policy.set_start_escape_across(true);
                 }
                 if let Some(c) = a.collision_acceleration_cap {
                     policy.set_collision_acceleration_cap(c)?;

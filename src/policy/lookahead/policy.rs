@@ -165,6 +165,11 @@ impl LookaheadPolicy {
         self.engine.set_collision_prediction(prediction);
     }
 
+    /// Sets [`super::LookaheadConfig::start_escape_across`].
+    pub fn set_start_escape_across(&mut self, on: bool) {
+        self.engine.set_start_escape_across(on);
+    }
+
     /// Sets [`super::LookaheadConfig::collision_margin_max`].
     pub fn set_collision_margin_max(&mut self, metres: f64) -> Result<(), LookaheadConfigError> {
         self.engine.set_collision_margin_max(metres)
