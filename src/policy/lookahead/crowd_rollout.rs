@@ -103,6 +103,9 @@ impl CrowdRollout {
         self.start(humans, dt, steps);
         for k in 0..=steps {
             self.record(k);
+            if k == steps {
+                break;
+            }
             for (h, a) in self.states.iter_mut().zip(along) {
                 let speed = h.velocity.norm();
                 let faster = (speed + a * dt).min(cap.max(speed));
