@@ -695,15 +695,16 @@ impl Lookahead {
                 .iter()
                 .map(|h| {
                     let to_human = gap(&p, h);
-                    let line = h.position - robot.position;
-                    let d = line.norm();
-                    if !across || d < 1e-9 || gap(&robot.position, h) >= reach {
+                    if !across || gap(&robot.position, h) >= reach {
                         return to_human;
                     }
                     // distance from p to the line through the human and the robot's start
-                    let off = (line.x * (p - robot.position).y - line.y * (p - robot.position).x)
-                        .abs()
-                        / d;
+                    let line = h.position - robot.position;
+                    let d = line.norm();
+                    if d < 1e-9 {
+                        return to_human;
+                    }
+                    let off = line.perp(&(p - robot.position)).abs() / d;
                     to_human.min(off - h.radius - robot.radius)
                 })
                 .fold(f64::INFINITY, f64::min)
